@@ -1,0 +1,155 @@
+"""Consistent initial values for the index-3 and GGL DAEs.
+
+IDACalcIC handles index-1 systems only, so flexdae makes the state
+consistent itself (Haug 1989, sec. 6.6):
+
+1. positions: Newton projection onto Phi(q, t0) = 0, moving only the frame
+   coordinates (R, theta) by minimum-norm steps, so driven coordinates follow
+   their drivers and the elastic coordinates keep their given values;
+2. velocities: the minimum-norm correction onto Phi_q v = -Phi_t;
+3. accelerations and multipliers from the index-1 system; mu = 0.
+
+``elastic="quasi-static"`` instead starts the elastic coordinates in
+equilibrium with the initial inertia forces and loads (q_f'' = q_f' = 0),
+so an undamped model does not ring from the start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ConstraintError, InitialConditionError, InputError
+
+ELASTIC_STARTS = ("undeformed", "quasi-static")
+
+
+def check_rank(system, q, t0):
+    """Raise ConstraintError naming redundant constraint rows if Phi_q is rank deficient."""
+    P = system.phi_q(q)
+    names = system.layout.row_names
+    if P.shape[0] == 0:
+        return
+    scale = np.abs(P).max(axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    Pn = P / scale
+    kept = []
+    for i in range(Pn.shape[0]):
+        cand = kept + [i]
+        s = np.linalg.svd(Pn[cand], compute_uv=False)
+        if s[-1] < 1e-9 * s[0]:
+            if np.abs(P[i]).max() == 0:
+                raise ConstraintError(
+                    f"constraint row {names[i]} does not depend on any coordinate at t = {t0:g}"
+                )
+            # find which kept rows it depends on
+            coef = np.linalg.lstsq(Pn[kept].T, Pn[i], rcond=None)[0]
+            partners = [names[kept[k]] for k in np.flatnonzero(np.abs(coef) > 1e-8)]
+            raise ConstraintError(
+                f"redundant constraints at t = {t0:g}: row {names[i]} is a combination of "
+                f"{', '.join(partners)} (Phi_q is rank deficient). Remove one of these "
+                "joints or free a direction (e.g. use a prismatic joint without rotation lock)"
+            )
+        kept.append(i)
+
+
+def _reference_columns(system):
+    cols = []
+    for s in system.sl:
+        cols.extend(range(s.start, s.start + 3))
+    return np.array(cols)
+
+
+def project_positions(system, q, t0, *, cols=None, tol=1e-12, max_iter=50):
+    q = q.copy()
+    cols = _reference_columns(system) if cols is None else cols
+    scale = max(1.0, float(np.abs(q[cols]).max(initial=0.0)))
+    for _ in range(max_iter):
+        r = system.phi(q, t0)
+        if np.abs(r).max(initial=0.0) <= tol * scale:
+            return q
+        P = system.phi_q(q)[:, cols]
+        dq = np.linalg.lstsq(P, -r, rcond=None)[0]
+        q[cols] += dq
+        if not np.all(np.isfinite(q)):
+            break
+    r = system.phi(q, t0)
+    worst = int(np.argmax(np.abs(r)))
+    raise InitialConditionError(
+        f"cannot make the initial positions consistent at t = {t0:g}: after {max_iter} "
+        f"Newton steps constraint {system.layout.row_names[worst]} is still violated by "
+        f"{r[worst]:.3e}. Check the bodies' initial positions and angles against the joints"
+    )
+
+
+def project_velocities(system, q, v, t0, *, cols=None):
+    cols = _reference_columns(system) if cols is None else cols
+    v = v.copy()
+    P = system.phi_q(q)
+    r = P @ v + system.phi_t(t0)
+    v[cols] += np.linalg.lstsq(P[:, cols], -r, rcond=None)[0]
+    return v
+
+
+def consistent_state(system, t0, q0, v0, *, elastic="undeformed", tol=1e-12, max_iter=100):
+    """Consistent (q, v, a, lam) at t0.
+
+    Raises
+    ------
+    ConstraintError
+        Redundant or conflicting constraints (rank-deficient Phi_q).
+    InitialConditionError
+        The Newton projection or the quasi-static iteration does not converge.
+    """
+    if elastic not in ELASTIC_STARTS:
+        raise InputError(f"simulate: initial must be one of {ELASTIC_STARTS}, got {elastic!r}")
+    q = project_positions(system, np.asarray(q0, float), t0, tol=tol)
+    check_rank(system, q, t0)
+    v = project_velocities(system, q, np.asarray(v0, float), t0)
+    if elastic == "quasi-static":
+        q, v = _quasi_static(system, t0, q, v, tol=tol, max_iter=max_iter)
+    a, lam = system.index1(t0, q, v)
+    return q, v, a, lam
+
+
+def _quasi_static(system, t0, q, v, *, tol, max_iter):
+    """Elastic coordinates in equilibrium with the inertia forces at t0.
+
+    Fixed-point iteration on [[M_rr, 0, Pr^T], [M_fr, K, Pf^T], [Pr, 0, 0]]
+    [a_r; q_f; lam] = [Q_r; Q_f + K q_f; gamma] with q_f'' = q_f' = 0.
+    """
+    ref = _reference_columns(system)
+    el = np.setdiff1d(np.arange(system.nq), ref)
+    if el.size == 0:
+        return q, v
+    K = np.zeros((system.nq, system.nq))
+    for d, s in zip(system.dyn, system.sl):
+        K[s.start + 3 : s.stop, s.start + 3 : s.stop] = d.K
+    v = v.copy()
+    v[el] = 0.0
+    nr, ne, nc = ref.size, el.size, system.nc
+    for _ in range(max_iter):
+        M = system.mass(q)
+        P = system.phi_q(q)
+        Q = system.applied(t0, q, v)
+        g = system.gamma(q, v, t0)
+        A = np.zeros((nr + ne + nc, nr + ne + nc))
+        A[:nr, :nr] = M[np.ix_(ref, ref)]
+        A[:nr, nr + ne :] = P[:, ref].T
+        A[nr : nr + ne, :nr] = M[np.ix_(el, ref)]
+        A[nr : nr + ne, nr : nr + ne] = K[np.ix_(el, el)]
+        A[nr : nr + ne, nr + ne :] = P[:, el].T
+        A[nr + ne :, :nr] = P[:, ref]
+        rhs = np.concatenate([Q[ref], Q[el] + K[np.ix_(el, el)] @ q[el], g])
+        sol = np.linalg.solve(A, rhs)
+        qf_new = sol[nr : nr + ne]
+        change = np.abs(qf_new - q[el]).max()
+        q[el] = qf_new
+        q = project_positions(system, q, t0, tol=tol)
+        v = project_velocities(system, q, v, t0, cols=ref)
+        if change <= 1e-10 * max(1e-12, np.abs(qf_new).max()):
+            return q, v
+    raise InitialConditionError(
+        f"quasi-static initial state did not converge in {max_iter} iterations "
+        f"(last change of the elastic coordinates {change:.3e}); the inertia loads may "
+        "exceed what the linear elastic model can carry. Use initial='undeformed'"
+    )

@@ -1,0 +1,152 @@
+"""A mechanism: bodies, constraints and forces, and its one state layout.
+
+``Model`` is the builder users touch; ``StateLayout`` is the single owner of
+index arithmetic: it hands out named slices (body "rod": coordinates, joint
+"B": multipliers) and no other module computes offsets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bodies import Body
+from .constraints import Constraint
+from .errors import InputError, ModelError
+from .forces import Force
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where everything lives in q (generalized coordinates) and lambda.
+
+    The DAE state is y = [q, v, lambda] (index 3) or [q, v, lambda, mu] (GGL).
+
+    Attributes
+    ----------
+    bodies : dict[str, slice]
+        Slice of each body's coordinates [R_x, R_y, theta, q_f...] in q.
+    joints : dict[str, slice]
+        Slice of each constraint's multipliers in lambda.
+    nq, nc : int
+    """
+
+    bodies: dict
+    joints: dict
+    nq: int
+    nc: int
+    coord_names: tuple
+    row_names: tuple
+
+    def size(self, formulation: str) -> int:
+        return 2 * self.nq + self.nc * (2 if formulation == "ggl" else 1)
+
+    def q(self) -> slice:
+        return slice(0, self.nq)
+
+    def v(self) -> slice:
+        return slice(self.nq, 2 * self.nq)
+
+    def lam(self) -> slice:
+        return slice(2 * self.nq, 2 * self.nq + self.nc)
+
+    def mu(self) -> slice:
+        return slice(2 * self.nq + self.nc, 2 * self.nq + 2 * self.nc)
+
+    def body(self, name: str) -> slice:
+        try:
+            return self.bodies[name]
+        except KeyError:
+            raise ModelError(f"no body {name!r} (bodies: {sorted(self.bodies)})") from None
+
+    def joint(self, name: str) -> slice:
+        try:
+            return self.joints[name]
+        except KeyError:
+            raise ModelError(f"no joint {name!r} (joints: {sorted(self.joints)})") from None
+
+    def state_names(self, formulation: str) -> list[str]:
+        names = [f"q[{c}]" for c in self.coord_names] + [f"v[{c}]" for c in self.coord_names]
+        names += [f"Phi[{r}]" for r in self.row_names]
+        if formulation == "ggl":
+            names += [f"dPhi[{r}]" for r in self.row_names]
+        return names
+
+
+class Model:
+    """Builder of a planar mechanism.
+
+    >>> m = Model("pendulum")
+    >>> m.add(RigidBody("bob", 1.0, 1e-3, points={"pin": (-1, 0)}))   # doctest: +SKIP
+    >>> m.add(Revolute("O", ("bob", "pin"), ground=(0, 0)), Gravity())  # doctest: +SKIP
+    """
+
+    def __init__(self, name: str = "model"):
+        self.name = name
+        self.bodies: list[Body] = []
+        self.constraints: list[Constraint] = []
+        self.forces: list[Force] = []
+
+    def add(self, *items) -> Model:
+        """Add bodies, constraints and forces; returns the model for chaining."""
+        for item in items:
+            if isinstance(item, Body):
+                self._unique(item.name, [b.name for b in self.bodies], "body")
+                self.bodies.append(item)
+            elif isinstance(item, Constraint):
+                self._unique(item.name, [c.name for c in self.constraints], "joint")
+                self.constraints.append(item)
+            elif isinstance(item, Force):
+                self._unique(item.name, [f.name for f in self.forces], "force")
+                self.forces.append(item)
+            else:
+                raise InputError(
+                    f"model {self.name!r}: cannot add {item!r}; add bodies, constraints or forces"
+                )
+        return self
+
+    @staticmethod
+    def _unique(name, existing, what):
+        if not isinstance(name, str) or not name:
+            raise InputError(f"{what} name must be a non-empty string, got {name!r}")
+        if name in existing:
+            raise ModelError(f"{what} name {name!r} is used twice")
+
+    def body(self, name: str) -> Body:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise ModelError(f"model {self.name!r} has no body {name!r}")
+
+    def layout(self) -> StateLayout:
+        if not self.bodies:
+            raise ModelError(f"model {self.name!r} has no bodies")
+        bodies, names, off = {}, [], 0
+        for b in self.bodies:
+            bodies[b.name] = slice(off, off + b.n_coords)
+            names += [f"{b.name}.x", f"{b.name}.y", f"{b.name}.theta"]
+            labels = getattr(getattr(b, "modes", None), "labels", ())
+            names += [f"{b.name}.q[{lab}]" for lab in labels]
+            off += b.n_coords
+        index = {b.name: (i, b) for i, b in enumerate(self.bodies)}
+        joints, rows, coff = {}, [], 0
+        for c in self.constraints:
+            rc = c.resolve(index)
+            joints[c.name] = slice(coff, coff + rc.nrows)
+            rows += [f"{c.name}.{r}" for r in rc.row_names]
+            coff += rc.nrows
+        return StateLayout(bodies, joints, off, coff, tuple(names), tuple(rows))
+
+    def initial_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """q0, v0 from the bodies' given poses (elastic coordinates zero)."""
+        q = np.concatenate(
+            [np.concatenate([b.position, [b.angle], np.zeros(b.n_elastic)]) for b in self.bodies]
+        )
+        v = np.concatenate(
+            [
+                np.concatenate([b.velocity, [b.angular_velocity], np.zeros(b.n_elastic)])
+                for b in self.bodies
+            ]
+        )
+        return q, v

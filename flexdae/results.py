@@ -1,0 +1,284 @@
+"""Simulation results as plain data, with named views.
+
+A ``Results`` holds arrays over output times and the little geometry needed
+to turn them into node positions, deformations and joint reactions, so it can
+be saved, loaded and post-processed without the model. It imports no solver
+and no plotting library.
+
+HDF5 schema (``Results.save``; h5py)::
+
+    /                     attrs: success, message, formulation, flexdae_version,
+                                 options (JSON), stats (JSON)
+    /t                    (T,)        output times [s]
+    /q, /v, /a            (T, nq)     coordinates, velocities, accelerations
+    /lam                  (T, nc)     multipliers (from the index-1 system)
+    /mu                   (T, nc)     GGL multipliers (GGL only)
+    /layout               attrs: coord_names, row_names (JSON lists)
+    /bodies/<name>        attrs: slice (start, stop), kind
+                          Psi (ndof, m), x0 (n,) for flexible bodies
+    /joints/<name>        attrs: slice, bodies (JSON list)
+    /joints/<name>/<body>/force (T, 2) global force ON <body> BY the joint [N]
+    /joints/<name>/<body>/moment (T,) couple ON <body> [N m]
+    /drift/position, /drift/velocity  (T,) max |Phi|, max |Phi_q v + Phi_t|
+    /energy/kinetic, strain, potential (T,) [J]
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ModelError
+
+
+@dataclass
+class BodyInfo:
+    name: str
+    slice: slice
+    kind: str  # "rigid" or "flexible"
+    Psi: np.ndarray | None = None  # (ndof, m)
+    x0: np.ndarray | None = None  # (n_nodes,)
+    labels: tuple = ()
+
+
+@dataclass
+class Results:
+    """Output of ``simulate``: scipy-like (success, message, t, ...) plus views.
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    formulation : str
+    t : ndarray, shape (T,) [s]
+    q, v, a : ndarray, shape (T, nq)
+        Generalized coordinates, velocities [m, rad, modal units] and accelerations.
+    lam : ndarray, shape (T, nc)
+        Lagrange multipliers recomputed at each output time from the index-1
+        system at the integrated (q, v) (IDA does not error-control them).
+    mu : ndarray or None
+        GGL stabilizing multipliers (should stay ~0).
+    coord_names, row_names : tuple of str
+    bodies : dict[str, BodyInfo]
+    joints : dict[str, dict]
+        ``{"slice": slice, "bodies": {body: {"force": (T, 2), "moment": (T,)}}}``.
+    drift : dict[str, ndarray]
+        ``position``: max |Phi| [m or rad]; ``velocity``: max |Phi_q v + Phi_t|.
+    energy : dict[str, ndarray]
+        ``kinetic``, ``strain``, ``potential`` [J].
+    stats : dict
+        steps, residual_calls, jacobian_calls, wall_time [s], last_step [s], ...
+    options : dict
+        The options of the run.
+    """
+
+    success: bool
+    message: str
+    formulation: str
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray
+    mu: np.ndarray | None
+    coord_names: tuple
+    row_names: tuple
+    bodies: dict
+    joints: dict
+    drift: dict
+    energy: dict
+    stats: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+
+    # -- views ------------------------------------------------------------------
+    def _body(self, name) -> BodyInfo:
+        try:
+            return self.bodies[name]
+        except KeyError:
+            raise ModelError(
+                f"results have no body {name!r} (bodies: {sorted(self.bodies)})"
+            ) from None
+
+    def coordinates(self, body: str) -> dict:
+        """``{"x", "y", "theta", "qf"}`` of a body's frame over time."""
+        s = self._body(body).slice
+        q = self.q[:, s]
+        return {"x": q[:, 0], "y": q[:, 1], "theta": q[:, 2], "qf": q[:, 3:]}
+
+    def nodal_displacements(self, body: str) -> np.ndarray:
+        """Full nodal DOF vector u = Psi q_f (body frame), shape (T, ndof)."""
+        b = self._body(body)
+        if b.kind != "flexible":
+            raise ModelError(f"body {body!r} is rigid: it has no nodes")
+        return self.q[:, b.slice][:, 3:] @ b.Psi.T
+
+    def deformation(self, body: str) -> np.ndarray:
+        """Node translations in the body frame, shape (T, n_nodes, 2) [m]."""
+        u = self.nodal_displacements(body)
+        return np.stack([u[:, 0::3], u[:, 1::3]], axis=-1)
+
+    def node_positions(self, body: str) -> np.ndarray:
+        """Global node positions, shape (T, n_nodes, 2) [m]."""
+        b = self._body(body)
+        c = self.coordinates(body)
+        s = self.deformation(body)
+        s[..., 0] += b.x0[None, :]
+        ct, st = np.cos(c["theta"])[:, None], np.sin(c["theta"])[:, None]
+        X = c["x"][:, None] + ct * s[..., 0] - st * s[..., 1]
+        Y = c["y"][:, None] + st * s[..., 0] + ct * s[..., 1]
+        return np.stack([X, Y], axis=-1)
+
+    def reaction(self, joint: str, on: str | None = None, frame: str = "global") -> np.ndarray:
+        """Force ON body ``on`` BY joint ``joint``, shape (T, 2) [N].
+
+        Parameters
+        ----------
+        on : str, optional
+            Body the force acts on; default the joint's first body.
+        frame : {"global", "body"} or a body name
+            ``"body"`` expresses it in the frame of ``on``.
+        """
+        jb = self._joint(joint)
+        on = on or next(iter(jb))
+        if on not in jb:
+            raise ModelError(f"joint {joint!r} does not act on body {on!r} (it acts on {list(jb)})")
+        f = jb[on]["force"]
+        if frame == "global":
+            return f.copy()
+        th = self.coordinates(on if frame == "body" else frame)["theta"]
+        c, s = np.cos(th), np.sin(th)
+        return np.stack([c * f[:, 0] + s * f[:, 1], -s * f[:, 0] + c * f[:, 1]], axis=-1)
+
+    def reaction_moment(self, joint: str, on: str | None = None) -> np.ndarray:
+        """Couple ON body ``on`` BY the joint about +Z, shape (T,) [N m]."""
+        jb = self._joint(joint)
+        on = on or next(iter(jb))
+        return jb[on]["moment"].copy()
+
+    def _joint(self, joint):
+        try:
+            return self.joints[joint]["bodies"]
+        except KeyError:
+            raise ModelError(
+                f"results have no joint {joint!r} (joints: {sorted(self.joints)})"
+            ) from None
+
+    def multipliers(self, joint: str) -> np.ndarray:
+        return self.lam[:, self.joints[joint]["slice"]]
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        return self.energy["kinetic"] + self.energy["strain"] + self.energy["potential"]
+
+    def summary(self) -> str:
+        s = self.stats
+        lines = [
+            f"{'success' if self.success else 'FAILED'}: {self.message}",
+            f"formulation {self.formulation}, {len(self.t)} outputs to t = {self.t[-1]:.6g} s",
+            f"steps {s.get('steps')}, residual calls {s.get('residual_calls')}, "
+            f"jacobian calls {s.get('jacobian_calls')}, wall time {s.get('wall_time', 0):.3f} s",
+            f"max drift: position {self.drift['position'].max():.2e}, "
+            f"velocity {self.drift['velocity'].max():.2e}",
+        ]
+        return "\n".join(lines)
+
+    # -- files --------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the schema in the module docstring to an HDF5 file."""
+        import h5py
+
+        from . import __version__
+
+        with h5py.File(path, "w") as h:
+            h.attrs["success"] = self.success
+            h.attrs["message"] = self.message
+            h.attrs["formulation"] = self.formulation
+            h.attrs["flexdae_version"] = __version__
+            h.attrs["options"] = json.dumps(self.options, default=str)
+            h.attrs["stats"] = json.dumps(self.stats, default=float)
+            for k in ("t", "q", "v", "a", "lam"):
+                h[k] = getattr(self, k)
+            if self.mu is not None:
+                h["mu"] = self.mu
+            lay = h.create_group("layout")
+            lay.attrs["coord_names"] = json.dumps(list(self.coord_names))
+            lay.attrs["row_names"] = json.dumps(list(self.row_names))
+            gb = h.create_group("bodies")
+            for name, b in self.bodies.items():
+                g = gb.create_group(name)
+                g.attrs["slice"] = (b.slice.start, b.slice.stop)
+                g.attrs["kind"] = b.kind
+                g.attrs["labels"] = json.dumps(list(b.labels))
+                if b.Psi is not None:
+                    g["Psi"] = b.Psi
+                    g["x0"] = b.x0
+            gj = h.create_group("joints")
+            for name, j in self.joints.items():
+                g = gj.create_group(name)
+                g.attrs["slice"] = (j["slice"].start, j["slice"].stop)
+                g.attrs["bodies"] = json.dumps(list(j["bodies"]))
+                for bname, fm in j["bodies"].items():
+                    gg = g.create_group(bname)
+                    gg["force"] = fm["force"]
+                    gg["moment"] = fm["moment"]
+            for grp in ("drift", "energy"):
+                g = h.create_group(grp)
+                for k, val in getattr(self, grp).items():
+                    g[k] = val
+
+    @classmethod
+    def load(cls, path) -> Results:
+        import h5py
+
+        with h5py.File(path, "r") as h:
+            bodies = {}
+            for name, g in h["bodies"].items():
+                a, b = g.attrs["slice"]
+                bodies[name] = BodyInfo(
+                    name,
+                    slice(int(a), int(b)),
+                    str(g.attrs["kind"]),
+                    g["Psi"][()] if "Psi" in g else None,
+                    g["x0"][()] if "x0" in g else None,
+                    tuple(json.loads(g.attrs["labels"])),
+                )
+            joints = {}
+            for name, g in h["joints"].items():
+                a, b = g.attrs["slice"]
+                order = json.loads(g.attrs["bodies"])
+                joints[name] = {
+                    "slice": slice(int(a), int(b)),
+                    "bodies": {
+                        bn: {"force": g[bn]["force"][()], "moment": g[bn]["moment"][()]}
+                        for bn in order
+                    },
+                }
+            return cls(
+                success=bool(h.attrs["success"]),
+                message=str(h.attrs["message"]),
+                formulation=str(h.attrs["formulation"]),
+                t=h["t"][()],
+                q=h["q"][()],
+                v=h["v"][()],
+                a=h["a"][()],
+                lam=h["lam"][()],
+                mu=h["mu"][()] if "mu" in h else None,
+                coord_names=tuple(json.loads(h["layout"].attrs["coord_names"])),
+                row_names=tuple(json.loads(h["layout"].attrs["row_names"])),
+                bodies=bodies,
+                joints=joints,
+                drift={k: v[()] for k, v in h["drift"].items()},
+                energy={k: v[()] for k, v in h["energy"].items()},
+                stats=json.loads(h.attrs["stats"]),
+                options=json.loads(h.attrs["options"]),
+            )
+
+    def to_csv(self, path, columns: dict) -> None:
+        """Write ``t`` and the given named arrays (each shape (T,)) as CSV."""
+        names = list(columns)
+        data = np.column_stack([self.t] + [np.asarray(columns[n]) for n in names])
+        np.savetxt(
+            path, data, delimiter=",", header=",".join(["t"] + names), comments="", fmt="%.12g"
+        )

@@ -1,0 +1,378 @@
+"""Integration with SUNDIALS IDA (scikit-sundae): the only module that imports it.
+
+Error control. scikit-sundae 1.2 wraps no IDASetSuppressAlg, and IDA fails in
+its first steps if index-2/3 variables are in its local error test. flexdae
+takes them out with a huge per-variable absolute tolerance (``EXCLUDED``):
+
+- index 3: velocities and multipliers are excluded; only q is error-tested;
+- GGL: the multipliers lam and mu are excluded; q and v are error-tested.
+
+The excluded variables also leave IDA's Newton convergence test, so the lam
+IDA integrates is not converged: the multipliers reported in Results are
+recomputed at every output time from the index-1 system at the integrated
+(q, v). IDA's internal difference-quotient Jacobian perturbs each variable by
+about its atol, which the huge atol would ruin, so flexdae always gives IDA
+its analytic Jacobian (``dae.System.make_jacobian``).
+
+Absolute tolerances per variable type, from ``rtol`` and the model's
+length scale L (largest body size): frame positions rtol*L; angles rtol;
+elastic coordinates rtol*L*1e-2 in translation units (divided by the largest
+nodal translation of each mode); velocities the same times a frequency scale
+(max of 1 rad/s and the initial angular speeds).
+"""
+
+from __future__ import annotations
+
+import difflib
+import logging
+import time
+
+import numpy as np
+
+from .dae import FORMULATIONS, System
+from .errors import InputError, SolverError
+from .initial import consistent_state
+from .model import Model
+from .results import BodyInfo, Results
+
+log = logging.getLogger(__name__)
+
+EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
+
+_OPTIONS = {
+    "formulation": "ggl",
+    "rtol": 1e-6,
+    "atol": None,
+    "dt_out": None,
+    "t_out": None,
+    "t0": 0.0,
+    "initial": "undeformed",
+    "max_num_steps": 100_000,
+    "first_step": 0.0,
+    "max_step": 0.0,
+    "max_order": 5,
+    "linsolver": "dense",
+    "divergence_bound": 1.0,
+    "progress": None,
+}
+
+
+def _check_options(options):
+    unknown = [k for k in options if k not in _OPTIONS]
+    if unknown:
+        k = unknown[0]
+        close = difflib.get_close_matches(k, list(_OPTIONS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise InputError(f"simulate: unknown option {k!r}{hint} (options: {sorted(_OPTIONS)})")
+    opts = {**_OPTIONS, **options}
+    if opts["formulation"] not in FORMULATIONS:
+        raise InputError(
+            f"simulate: formulation must be one of {FORMULATIONS}, got {opts['formulation']!r}"
+        )
+    rtol = opts["rtol"]
+    if not (isinstance(rtol, (int, float)) and 1e-14 <= rtol <= 1e-1):
+        raise InputError(f"simulate: rtol must be a number in [1e-14, 0.1], got {rtol!r}")
+    if opts["linsolver"] not in ("dense", "lapackdense"):
+        raise InputError(
+            f"simulate: linsolver must be 'dense' or 'lapackdense', got {opts['linsolver']!r}"
+        )
+    return opts
+
+
+def length_scale(model: Model) -> float:
+    sizes = [getattr(getattr(b, "modes", None), "beam", None) for b in model.bodies]
+    L = [s.length for s in sizes if s is not None]
+    for b in model.bodies:
+        pts = getattr(b, "points", {})
+        L += [float(np.linalg.norm(p)) for p in pts.values()]
+    L = [x for x in L if x > 0]
+    return max(L) if L else 1.0
+
+
+def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndarray:
+    """Per-variable absolute tolerances (see module docstring)."""
+    model = system.model
+    Lref = length_scale(model)
+    wref = max(1.0, float(np.abs([b.angular_velocity for b in model.bodies]).max()))
+    wref = max(wref, float(np.abs(v0[[s.start + 2 for s in system.sl]]).max()))
+    aq = np.empty(system.nq)
+    for b, s in zip(model.bodies, system.sl):
+        aq[s.start : s.start + 2] = rtol * Lref
+        aq[s.start + 2] = rtol
+        if b.n_elastic:
+            Psi = b.modes.Psi
+            trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
+            aq[s.start + 3 : s.stop] = rtol * Lref * 1e-2 / trans
+    n = system.layout.size(formulation)
+    atol = np.full(n, EXCLUDED)
+    atol[: system.nq] = aq
+    if formulation == "ggl":
+        atol[system.nq : 2 * system.nq] = aq * wref
+    return atol
+
+
+def simulate(model: Model, t_end: float, **options) -> Results:
+    """Integrate a model from t0 to t_end with IDA.
+
+    Parameters
+    ----------
+    model : Model
+    t_end : float
+        End time [s].
+    formulation : {"ggl", "index3"}
+        Stabilized index-2 (Gear-Gupta-Leimkuhler, default) or index 3.
+    rtol : float
+        Relative tolerance (default 1e-6); atol follows per variable type.
+    atol : ndarray, optional
+        Override the absolute tolerances (length of the DAE state).
+    dt_out : float, optional
+        Output interval [s]; default (t_end - t0)/1000. Or give ``t_out``.
+    t_out : array_like, optional
+        Explicit output times (first = t0).
+    initial : {"undeformed", "quasi-static"}
+        Initial elastic state.
+    max_num_steps, first_step, max_step, max_order : IDA options.
+    divergence_bound : float
+        Stop with a SolverError when a flexible body's largest nodal
+        deflection exceeds this fraction of its length (default 1.0).
+    progress : callable(t) or None
+        Called at each output time.
+
+    Returns
+    -------
+    Results
+
+    Raises
+    ------
+    InputError, ModelError, ConstraintError, InitialConditionError
+        Before integration.
+    SolverError
+        If IDA stops; ``err.results`` holds the partial results.
+    """
+    import sksundae as sun
+
+    opts = _check_options(options)
+    t0 = float(opts["t0"])
+    try:
+        t_end = float(t_end)
+    except (TypeError, ValueError):
+        raise InputError(f"simulate: t_end must be a number, got {t_end!r}") from None
+    if not np.isfinite(t_end) or t_end <= t0:
+        raise InputError(f"simulate: t_end must be finite and > t0 = {t0}, got {t_end!r}")
+    if opts["t_out"] is not None:
+        t_out = np.asarray(opts["t_out"], float)
+    else:
+        dt = opts["dt_out"] or (t_end - t0) / 1000
+        if not dt > 0:
+            raise InputError(f"simulate: dt_out must be positive, got {dt!r}")
+        n = int(round((t_end - t0) / dt))
+        t_out = t0 + dt * np.arange(n + 1)
+        t_out[-1] = min(t_out[-1], t_end)
+    formulation = opts["formulation"]
+
+    t_build = time.perf_counter()
+    system = System(model)
+    q0, v0 = model.initial_coordinates()
+    q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=opts["initial"])
+    N = system.layout.size(formulation)
+    y0 = np.zeros(N)
+    yp0 = np.zeros(N)
+    L = system.layout
+    y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
+    yp0[L.q()], yp0[L.v()] = v, a
+    atol = (
+        opts["atol"]
+        if opts["atol"] is not None
+        else tolerances(system, q, v, opts["rtol"], formulation)
+    )
+
+    counts = {"res": 0, "jac": 0, "steps": 0, "tsteps": []}
+    residual = system.make_residual(formulation)
+    jacobian = system.make_jacobian(formulation)
+
+    def res(t, y, yp, out):
+        counts["res"] += 1
+        residual(t, y, yp, out)
+
+    def jac(t, y, yp, r, cj, JJ):
+        counts["jac"] += 1
+        jacobian(t, y, yp, r, cj, JJ)
+
+    def step_counter(t, y, yp, ev):
+        # IDA evaluates the root function once per internal step and once per
+        # output; flexdae counts steps from it (sksundae exposes no nst).
+        counts["tsteps"].append(t)
+        ev[0] = 1.0
+
+    step_counter.terminal = [False]
+    ida = sun.ida.IDA(
+        res,
+        jacfn=jac,
+        rtol=opts["rtol"],
+        atol=atol,
+        linsolver=opts["linsolver"],
+        max_num_steps=opts["max_num_steps"],
+        first_step=opts["first_step"],
+        max_step=opts["max_step"],
+        max_order=opts["max_order"],
+        eventsfn=step_counter,
+        num_events=1,
+        algebraic_idx=list(range(2 * system.nq, N)),
+    )
+    build_time = time.perf_counter() - t_build
+
+    T = t_out.size
+    Y = np.empty((T, N))
+    Y[0] = y0
+    k_done = 1
+    failure = None
+    bound = opts["divergence_bound"]
+    flex = [
+        (s, b.modes.Psi, b.modes.beam.length)
+        for b, s in zip(model.bodies, system.sl)
+        if b.n_elastic
+    ]
+    wall0 = time.perf_counter()
+    ida.init_step(t0, y0, yp0)
+    for k in range(1, T):
+        try:
+            r = ida.step(t_out[k])
+        except Exception as exc:  # an error raised inside a callback
+            failure = ("callback", f"{type(exc).__name__}: {exc}", None)
+            break
+        if not r.success:
+            failure = ("ida", r.message, r)
+            break
+        Y[k] = r.y
+        k_done = k + 1
+        for s, Psi, Lb in flex:
+            defl = np.abs(Psi @ r.y[s][3:]).max()
+            if not np.isfinite(defl) or defl > bound * Lb:
+                failure = (
+                    "diverged",
+                    f"elastic deflection {defl:.3e} m exceeds {bound:g} x body length {Lb:g} m",
+                    None,
+                )
+                break
+        if failure:
+            break
+        if opts["progress"] is not None:
+            opts["progress"](t_out[k])
+    wall = time.perf_counter() - wall0
+    counts["steps"] = max(0, len(counts["tsteps"]) - (k_done - 1))
+
+    stats = {
+        "steps": counts["steps"],
+        "residual_calls": counts["res"],
+        "jacobian_calls": counts["jac"],
+        "wall_time": wall,
+        "build_time": build_time,
+        "n_states": N,
+        "nq": system.nq,
+        "nc": system.nc,
+        "last_step": _last_step(counts["tsteps"], t_out[:k_done]),
+    }
+    t_post = time.perf_counter()
+    results = _postprocess(system, formulation, t_out[:k_done], Y[:k_done], stats, opts)
+    stats["post_time"] = time.perf_counter() - t_post
+    if failure is None:
+        return results
+    kind, why, r = failure
+    t_fail = float(t_out[k_done - 1])
+    results.success = False
+    results.message = why
+    names = L.state_names(formulation)
+    worst = ""
+    if r is not None:
+        out = np.zeros(N)
+        try:
+            residual(float(r.t), r.y, r.yp, out)
+            idx = np.argsort(-np.abs(out))[:3]
+            worst = "; largest residuals: " + ", ".join(f"{names[i]} = {out[i]:.2e}" for i in idx)
+        except Exception:  # noqa: BLE001 - diagnostics only
+            worst = ""
+        t_fail = float(r.t)
+    hint = {
+        "ida": "try a tighter rtol, formulation='ggl', a smaller max_step, or check the model "
+        "near this time for a singular configuration",
+        "callback": "an exception was raised while evaluating the model",
+        "diverged": "the elastic coordinates grew without bound: the linear model may be "
+        "unstable here (spin rate above the first bending frequency?); try "
+        "geometric stiffening or a stiffer body",
+    }[kind]
+    raise SolverError(
+        f"IDA stopped at t = {t_fail:.6g} s (last output {t_out[k_done - 1]:.6g} s, last step "
+        f"{stats['last_step']:.3e} s, {stats['steps']} steps): {why}{worst}. Hint: {hint}. "
+        "Partial results up to the last output are in err.results",
+        results=results,
+        t=t_fail,
+    )
+
+
+def _last_step(tsteps, t_outs):
+    if len(tsteps) < 2:
+        return float("nan")
+    outs = set(np.round(t_outs, 15))
+    ends = [t for t in tsteps if round(t, 15) not in outs]
+    if len(ends) >= 2:
+        return float(ends[-1] - ends[-2])
+    return float(tsteps[-1] - tsteps[-2])
+
+
+def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
+    L = system.layout
+    T = t.size
+    q, v = Y[:, L.q()], Y[:, L.v()]
+    a = np.empty_like(q)
+    lam = np.empty((T, system.nc))
+    dpos = np.empty(T)
+    dvel = np.empty(T)
+    energy = {"kinetic": np.empty(T), "strain": np.empty(T), "potential": np.empty(T)}
+    for k in range(T):
+        a[k], lam[k] = system.index1(t[k], q[k], v[k])
+        dpos[k] = np.abs(system.phi(q[k], t[k])).max(initial=0.0)
+        dvel[k] = np.abs(system.phi_q(q[k]) @ v[k] + system.phi_t(t[k])).max(initial=0.0)
+        for key, val in system.energy(q[k], v[k]).items():
+            energy[key][k] = val
+    bodies = {}
+    for b, s in zip(system.model.bodies, system.sl):
+        if b.n_elastic or hasattr(b, "modes"):
+            bodies[b.name] = BodyInfo(
+                b.name, s, "flexible", b.modes.Psi, b.modes.beam.x, b.modes.labels
+            )
+        else:
+            bodies[b.name] = BodyInfo(b.name, s, "rigid")
+    joints = {}
+    names = [b.name for b in system.model.bodies]
+    for c, sl in zip(system.constraints, system.cl):
+        per = {}
+        for tm in c.terms:
+            bname = names[tm.body]
+            ent = per.setdefault(bname, {"force": np.zeros((T, 2)), "moment": np.zeros(T)})
+            gen = -lam[:, sl] @ tm.L  # (T, dim): -L^T lam
+            if tm.kin.dim == 2:
+                ent["force"] += gen
+            elif tm.kin.k == 2:
+                ent["moment"] += gen[:, 0]
+            elif tm.kin.k in (0, 1):
+                ent["force"][:, tm.kin.k] += gen[:, 0]
+        joints[c.name] = {"slice": sl, "bodies": per}
+    return Results(
+        success=True,
+        message="reached t_end",
+        formulation=formulation,
+        t=t,
+        q=q,
+        v=v,
+        a=a,
+        lam=lam,
+        mu=Y[:, L.mu()] if formulation == "ggl" else None,
+        coord_names=L.coord_names,
+        row_names=L.row_names,
+        bodies=bodies,
+        joints=joints,
+        drift={"position": dpos, "velocity": dvel},
+        energy=energy,
+        stats=stats,
+        options={k: v for k, v in opts.items() if k not in ("progress", "atol", "t_out")},
+    )
