@@ -5,6 +5,7 @@ constraints, forces -> model (state layout) -> dae (residual, Jacobian) ->
 solve (IDA) -> results.
 """
 
+from . import scene
 from .bodies import Damping, FlexibleBody, RigidBody
 from .constraints import Driver, Motion, Prismatic, Revolute, Weld
 from .errors import (
@@ -62,5 +63,6 @@ __all__ = [
     "Weld",
     "craig_bampton",
     "mode_set",
+    "scene",
     "simulate",
 ]

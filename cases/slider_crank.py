@@ -1,0 +1,151 @@
+"""The paper's slider-crank with an elastic connecting rod (Shin & Yoo).
+
+Crank (rigid) pinned to the ground at the origin and driven at constant
+speed; connecting rod (elastic, 4 equal Euler-Bernoulli elements, nodes 1..5,
+node 1 at the crank, node 5 at the slider) in floating-frame coordinates;
+slider (rigid) on the global X axis. A load of three times the rod's weight
+acts at node 2 in -Y. Gravity on the bodies is not part of the scene.
+
+Initial configuration: crank angle ``crank_angle0`` (default 0: crank along
++X, all three bodies on the X axis, the rod undeformed), the paper's Fig. 2
+not being in the text.
+
+Default DOF of the attachment and constraint modes: ``2y``, the transverse
+DOF of node 2 where the concentrated load acts. With the rod's simply
+supported reference conditions and a single static mode, the attachment mode
+of a DOF (unit force, interior unloaded) and its constraint mode (unit
+displacement, interior unloaded) are the same shape scaled, so 1A and 1C span
+the same space for any DOF and F1 holds exactly whatever DOF is chosen. The
+choice matters for F3: the static shape under the load point differs from
+the first bending mode (it has a kink at node 2), so 1C alone misses the
+inertial (first-mode-like) response that 1N1C carries; ``3y`` (mid-span)
+would be closer to the first mode and blur F3. ``2y`` is also the classical
+choice of attachment modes at load points (Craig 1981, sec. 19.3).
+
+Run: ``flexdae run cases/slider_crank.py --set coords=Nodal --out out/``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import flexdae as fd
+from flexdae.scene import Parameter
+
+# -- the paper's data ---------------------------------------------------------
+CRANK_LENGTH = 1.524e-1  # m
+CRANK_MASS = 3.781e-2  # kg
+CRANK_INERTIA = 7.328e-5  # kg m^2 about its centre of mass
+SLIDER_MASS = 3.781e-2  # kg
+ROD_LENGTH = 3.048e-1  # m
+ROD_DIAMETER = 6.350e-3  # m
+ROD_MASS = 7.562e-2  # kg
+GRAVITY = 9.81  # m/s^2, for the load only
+SLIDER_INERTIA = 1e-6  # kg m^2; the slider does not rotate (locked), any value works
+
+PARAMETERS = {
+    "rpm": Parameter(2400.0, "rpm", "crank speed"),
+    "coords": Parameter(
+        "1N1C", "-", "coordinate set of the rod: 1A, 1C, 1N, 1N1A, 1N1C, Nodal, 2N, ..."
+    ),
+    "elements": Parameter(4, "-", "number of rod elements"),
+    "mass": Parameter("lumped", "-", "rod mass matrix: lumped (paper) or consistent"),
+    "attach_dof": Parameter("2y", "-", "DOF of the attachment modes"),
+    "constraint_dof": Parameter("2y", "-", "DOF of the constraint modes"),
+    "youngs_modulus": Parameter(2.0e11, "Pa", "Young's modulus of the rod"),
+    "crank_angle0": Parameter(0.0, "rad", "initial crank angle (0: crank along +X)"),
+    "t_end": Parameter(0.1, "s", "end time (0.1 s = 4 revolutions at 2400 rpm)"),
+    "dt_out": Parameter(1e-5, "s", "output interval"),
+    "formulation": Parameter("ggl", "-", "DAE form: ggl (stabilized index 2) or index3"),
+    "rtol": Parameter(1e-6, "-", "relative tolerance (atol scaled from it per variable type)"),
+    "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
+}
+
+PROBES = ("mid_y_local", "reaction_x_local", "reaction_y_local", "slider_x", "crank_torque")
+
+
+def build(**params) -> fd.Model:
+    """The slider-crank model for the given parameters (defaults: PARAMETERS)."""
+    p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
+    omega = p["rpm"] * 2 * np.pi / 60
+    sec = fd.Section.circle(ROD_DIAMETER)
+    rho = ROD_MASS / (ROD_LENGTH * sec.area)
+    beam = fd.Beam(
+        ROD_LENGTH, p["elements"], sec, fd.Material(p["youngs_modulus"], rho), mass=p["mass"]
+    )
+    n = beam.n_nodes
+    modes = fd.mode_set(
+        beam, p["coords"], attach_dofs=[p["attach_dof"]], constraint_dofs=[p["constraint_dof"]]
+    )
+    # initial geometry: crank at crank_angle0, rod tip on the X axis
+    a0 = p["crank_angle0"]
+    crank_tip = CRANK_LENGTH * np.array([np.cos(a0), np.sin(a0)])
+    if abs(crank_tip[1]) > ROD_LENGTH:
+        raise fd.InputError(
+            f"slider_crank: crank_angle0 = {a0} puts the crank tip farther from the axis "
+            "than the rod length"
+        )
+    slider_x = crank_tip[0] + np.sqrt(ROD_LENGTH**2 - crank_tip[1] ** 2)
+    rod_angle = np.arctan2(-crank_tip[1], slider_x - crank_tip[0])
+    model = fd.Model("slider_crank")
+    model.add(
+        fd.RigidBody(
+            "crank",
+            CRANK_MASS,
+            CRANK_INERTIA,
+            points={"O": (-CRANK_LENGTH / 2, 0.0), "A": (CRANK_LENGTH / 2, 0.0)},
+            position=crank_tip / 2,
+            angle=a0,
+        ),
+        fd.FlexibleBody("rod", modes, position=crank_tip, angle=rod_angle),
+        fd.RigidBody("slider", SLIDER_MASS, SLIDER_INERTIA, position=(slider_x, 0.0)),
+        fd.Revolute("O", ("crank", "O"), ground=(0.0, 0.0)),
+        fd.Revolute("A", ("crank", "A"), ("rod", 1)),
+        fd.Revolute("B", ("rod", n), ("slider", "cm")),
+        fd.Prismatic("slide", ("slider", "cm"), direction=(1.0, 0.0)),
+        fd.Driver("drive", "crank", fd.Motion.constant_speed(omega, a0)),
+        fd.PointForce("load", ("rod", 2), (0.0, -3 * ROD_MASS * GRAVITY)),
+    )
+    return model
+
+
+def probes(results: fd.Results) -> dict:
+    """The paper's outputs over time (names and signs as in the module docstring).
+
+    mid_y_local       local y deformation of the mid-span node [m]
+    reaction_x_local  force ON the rod BY the slider, rod frame x [N] (>0: tension)
+    reaction_y_local  the same, rod frame y [N]
+    slider_x          global X of the slider [m]
+    crank_torque      torque of the driver on the crank about +Z [N m]
+    """
+    defl = results.deformation("rod")
+    mid = defl.shape[1] // 2
+    reac = results.reaction("B", on="rod", frame="body")
+    return {
+        "mid_y_local": defl[:, mid, 1],
+        "reaction_x_local": reac[:, 0],
+        "reaction_y_local": reac[:, 1],
+        "slider_x": results.coordinates("slider")["x"],
+        "crank_torque": results.reaction_moment("drive", on="crank"),
+    }
+
+
+def run(**params) -> fd.Results:
+    """Build and simulate with the solver parameters taken from ``params``."""
+    p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
+    model = build(**p)
+    return fd.simulate(
+        model,
+        p["t_end"],
+        formulation=p["formulation"],
+        rtol=p["rtol"],
+        dt_out=p["dt_out"],
+        initial=p["initial"],
+    )
+
+
+if __name__ == "__main__":
+    res = run()
+    print(res.summary())
+    for name, val in probes(res).items():
+        print(f"{name:18s} peak {np.abs(val).max():.4g}")

@@ -1,0 +1,83 @@
+"""Declared scene parameters: default, unit, meaning, and parsing from strings.
+
+A case module declares ``PARAMETERS = {"name": Parameter(default, unit, doc)}``
+and calls ``resolve(PARAMETERS, given, case_name)``: unknown names are
+rejected with a did-you-mean and the list of parameters; values given as
+strings (from ``--set name=value``) are parsed to the default's type.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class Parameter:
+    default: object
+    unit: str
+    doc: str
+
+    def parse(self, name: str, value, case: str):
+        kind = type(self.default)
+        if isinstance(value, str) and kind is not str:
+            text = value.strip()
+            try:
+                if kind is bool:
+                    low = text.lower()
+                    if low not in ("true", "false", "1", "0", "yes", "no"):
+                        raise ValueError
+                    return low in ("true", "1", "yes")
+                if kind is int:
+                    return int(text)
+                value = float(text)
+            except ValueError:
+                raise InputError(
+                    f"{case}: parameter {name}={value!r} does not parse as {kind.__name__} "
+                    f"[{self.unit}]\n{describe_table(case)}"
+                ) from None
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InputError(f"{case}: parameter {name} must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise InputError(f"{case}: parameter {name} must be finite, got {value!r}")
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InputError(f"{case}: parameter {name} must be an integer, got {value!r}")
+        elif kind is str and not isinstance(value, str):
+            raise InputError(f"{case}: parameter {name} must be a string, got {value!r}")
+        elif kind is bool and not isinstance(value, bool):
+            raise InputError(f"{case}: parameter {name} must be true/false, got {value!r}")
+        return value
+
+
+_TABLES: dict = {}
+
+
+def describe(params: dict) -> str:
+    width = max(len(k) for k in params)
+    return "\n".join(
+        f"  {k:<{width}}  default {p.default!r:<12} [{p.unit}]  {p.doc}" for k, p in params.items()
+    )
+
+
+def describe_table(case: str) -> str:
+    params = _TABLES.get(case)
+    return f"parameters of {case}:\n{describe(params)}" if params else ""
+
+
+def resolve(params: dict, given: dict, case: str) -> dict:
+    """Defaults overridden by ``given``; unknown names and bad values raise InputError."""
+    _TABLES[case] = params
+    out = {k: p.default for k, p in params.items()}
+    for k, v in given.items():
+        if k not in params:
+            close = difflib.get_close_matches(k, list(params), n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise InputError(f"{case}: unknown parameter {k!r}.{hint}\n{describe_table(case)}")
+        out[k] = params[k].parse(k, v, case)
+    return out
