@@ -130,7 +130,7 @@ def probes(results: fd.Results) -> dict:
     }
 
 
-def run(**params) -> fd.Results:
+def run(progress=None, **params) -> fd.Results:
     """Build and simulate with the solver parameters taken from ``params``."""
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
     model = build(**p)
@@ -141,6 +141,7 @@ def run(**params) -> fd.Results:
         rtol=p["rtol"],
         dt_out=p["dt_out"],
         initial=p["initial"],
+        progress=progress,
     )
 
 
