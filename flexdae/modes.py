@@ -417,7 +417,10 @@ def mode_set(
         return _finish("Nodal", beam, fixed, Psi, labels)
     counts = {k: (c, d) for k, c, d in tokens}
     n_normal = counts.get("N", (0, []))[0]
-    Phi, omega = _normal_modes(p, n_normal)
+    try:
+        Phi, omega = _normal_modes(p, n_normal)
+    except ModeSetError as e:
+        raise ModeSetError(f"mode set {spec!r}: {e}") from None
     cols, labels = [Phi], [f"N{j + 1}" for j in range(n_normal)]
     for kind in ("A", "RA", "C", "RC"):
         if kind not in counts:
