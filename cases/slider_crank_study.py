@@ -218,6 +218,11 @@ def study_figures(runs, out: Path) -> list[Path]:
     return paths
 
 
+# Half a revolution: it holds the largest mid-span deflection, and the 64-element
+# Nodal model (axial vibration of tens of kHz resolved by IDA) costs minutes beyond it.
+T_CONVERGENCE = 0.0125  # s
+
+
 def convergence_study(*, quick=False, echo=print) -> dict:
     """Nodal under refinement and modal sets with more modes, tight tolerance.
 
@@ -226,7 +231,7 @@ def convergence_study(*, quick=False, echo=print) -> dict:
     deflection and the RMS of the low-passed axial reaction over the run.
     """
     params = {
-        "t_end": 0.025 if quick else 0.05,
+        "t_end": T_CONVERGENCE,
         "dt_out": 1e-4,
         "rtol": 1e-7,
         "initial": "quasi-static",
@@ -279,7 +284,11 @@ def write_report(path: Path, runs, info, f, conv, params) -> Path:
     lines += [f"| {k} | {v:.3g} |" for k, v in f.items()]
     lines += ["", FINDINGS_TEXT]
     if conv:
-        lines += ["", "## Convergence (quasi-static start, rtol 1e-7)", ""]
+        lines += [
+            "",
+            f"## Convergence (quasi-static start, rtol 1e-7, t_end {T_CONVERGENCE} s)",
+            "",
+        ]
         lines += [
             "| model | size | run time [s] | steps | mid-span peak [m] "
             "| low-passed Rx RMS [N] | low-passed Ry RMS [N] |"
