@@ -61,6 +61,13 @@ PARAMETERS = {
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
 }
 
+# Drawing of the rigid parts for export and animation (body-frame polylines [m]).
+GEOMETRY = {
+    "crank": [(-CRANK_LENGTH / 2, 0.0), (CRANK_LENGTH / 2, 0.0)],
+    "slider": [(-0.02, -0.01), (0.02, -0.01), (0.02, 0.01), (-0.02, 0.01), (-0.02, -0.01)],
+    "ground": [[(0.0, 0.0)], [(0.10, -0.012), (0.50, -0.012)]],
+}
+
 PROBES = ("mid_y_local", "reaction_x_local", "reaction_y_local", "slider_x", "crank_torque")
 
 

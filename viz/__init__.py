@@ -1,0 +1,30 @@
+"""Rendering and plotting of flexdae results (the only place that imports pyvista).
+
+* ``viz.animate``: off-screen animation (.mp4/.gif) of exported meshes or
+  results, and single-frame screenshots (pyvista, imageio);
+* ``viz.plot``: probe time histories (matplotlib, Agg);
+* ``viz.checks``: the system OpenGL check that runs before VTK loads.
+
+Importing ``viz`` imports none of pyvista, vtk or matplotlib; the names in
+``__all__`` load their module on first use. The animation entry point is
+``from viz.animate import animate``.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__all__ = ["check_rendering", "plot_probes", "read_probes_csv", "render_frame"]
+
+_WHERE = {
+    "render_frame": "animate",
+    "plot_probes": "plot",
+    "read_probes_csv": "plot",
+    "check_rendering": "checks",
+}
+
+
+def __getattr__(name):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module 'viz' has no attribute {name!r}")

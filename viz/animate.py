@@ -1,0 +1,762 @@
+"""Off-screen animation of a flexdae run (pyvista, imageio-ffmpeg).
+
+``animate(source, "run.mp4")`` draws every flexible body as a tube through its
+deformed centre line, coloured by a field of the export (default the maximum
+bending stress of each element) with a scalar bar, the rigid bodies and the
+ground in grey, a time label and the deformation magnification; the camera is
+fixed and frames the whole motion (bounds taken over all frames first).
+
+The deformed centre line is the finite-element field itself: between nodes
+the transverse displacement is the element's cubic Hermite interpolation of
+the nodal translations and rotations (``flexdae.fe.shape_functions``), the
+axial one linear, so a four-element rod is drawn as the smooth curve the
+model represents, not as a polygon. Deformation is magnified in the body
+frame: drawn point = R + A (s0 + k u).
+
+``source`` is a ``.pvd`` file written by ``flexdae.export.export_vtu``, a
+folder holding exactly one, a ``Results`` .h5 file, or a ``Results`` object.
+Stresses need the beams (``flexdae.export.beams_from_model``): a .pvd from
+``export_case`` has them; for .h5 and ``Results`` sources pass ``beams=``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from flexdae.errors import InputError
+from flexdae.fe import shape_functions
+
+from .checks import RenderingError, check_rendering, require
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "RenderingError",
+    "animate",
+    "centre_line",
+    "default_magnify",
+    "load_series",
+    "read_pvd",
+    "render_frame",
+]
+
+BACKGROUND = "white"
+RIGID_COLOR = (0.55, 0.57, 0.60)
+GROUND_COLOR = (0.25, 0.25, 0.25)
+REFERENCE_COLOR = (0.80, 0.80, 0.80)
+
+# field -> (label, unit, scale)
+UNITS = {
+    "max_bending_stress": ("max bending stress", "MPa", 1e-6),
+    "max_normal_stress": ("max normal stress", "MPa", 1e-6),
+    "axial_force": ("axial force", "N", 1.0),
+    "shear_force": ("shear force", "N", 1.0),
+    "bending_moment_start": ("bending moment (start)", "N m", 1.0),
+    "bending_moment_end": ("bending moment (end)", "N m", 1.0),
+    "displacement": ("|elastic displacement|", "mm", 1e3),
+    "displacement_global": ("|elastic displacement|", "mm", 1e3),
+    "velocity": ("|velocity|", "m/s", 1.0),
+    "rotation": ("elastic rotation", "mrad", 1e3),
+}
+
+
+# -- data ------------------------------------------------------------------------------
+@dataclass
+class Shape:
+    """One body at one time: points, segments, vertices, data (plain arrays)."""
+
+    name: str
+    kind: str  # "flexible", "rigid" or "ground"
+    points: np.ndarray  # (p, 3)
+    lines: np.ndarray  # (c, 2) point indices
+    verts: np.ndarray  # (v,) point indices
+    point_data: dict = field(default_factory=dict)
+    cell_data: dict = field(default_factory=dict)  # over lines
+
+
+@dataclass
+class Series:
+    """Frames of one run: ``times[i]`` and ``frames[i] = {body name: Shape}``."""
+
+    label: str
+    times: np.ndarray
+    frames: list
+
+
+def _kind(name, point_data) -> str:
+    if "reference_position" in point_data and "rotation" in point_data:
+        return "flexible"
+    if "velocity" in point_data:
+        return "rigid"
+    return "ground"
+
+
+def _shape_from_part(part) -> Shape:
+    lines = np.zeros((0, 2), dtype=np.int64)
+    verts = np.zeros(0, dtype=np.int64)
+    for t, c in part.cells:
+        if t == "line":
+            lines = np.vstack([lines, c])
+        elif t == "vertex":
+            verts = np.concatenate([verts, c[:, 0]])
+    return Shape(
+        part.name, part.kind, part.points, lines, verts, dict(part.point_data), dict(part.cell_data)
+    )
+
+
+def _shape_from_vtk(name, mesh) -> Shape:
+    pv = require("pyvista")
+    cd = mesh.cells_dict
+    lines = np.asarray(cd.get(pv.CellType.LINE, np.zeros((0, 2))), dtype=np.int64)
+    verts = np.asarray(cd.get(pv.CellType.VERTEX, np.zeros((0, 1))), dtype=np.int64)[:, 0]
+    pdata = {k: np.asarray(mesh.point_data[k]) for k in mesh.point_data}
+    cdata = {}
+    if len(verts) == 0:
+        cdata = {k: np.asarray(mesh.cell_data[k]) for k in mesh.cell_data}
+    return Shape(
+        name, _kind(name, pdata), np.asarray(mesh.points, float), lines, verts, pdata, cdata
+    )
+
+
+def read_pvd(path) -> list[tuple[float, int, str, Path]]:
+    """``(time, part, name, file)`` of every DataSet of a .pvd, file made absolute."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as e:
+        raise InputError(f"{path}: not a readable .pvd collection ({e})") from None
+    coll = root.find("Collection")
+    if coll is None:
+        raise InputError(f"{path}: no <Collection> element; not a .pvd file")
+    out = []
+    for i, ds in enumerate(coll.findall("DataSet")):
+        part = int(ds.get("part", 0))
+        name = ds.get("name") or f"part{part}"
+        if "file" not in ds.attrib:
+            raise InputError(f"{path}: DataSet {i} has no file attribute")
+        out.append((float(ds.get("timestep", 0.0)), part, name, path.parent / ds.get("file")))
+    if not out:
+        raise InputError(f"{path}: the collection is empty")
+    return out
+
+
+def _find_pvd(folder: Path) -> Path:
+    pvds = sorted(folder.glob("*.pvd"))
+    if len(pvds) == 1:
+        return pvds[0]
+    if not pvds:
+        h5 = folder / "results.h5"
+        if h5.exists():
+            return h5
+        raise InputError(
+            f"{folder}: no .pvd collection and no results.h5 here; export one with "
+            "`flexdae run CASE --out DIR --export vtu`"
+        )
+    raise InputError(f"{folder}: several .pvd files ({[p.name for p in pvds]}); name one")
+
+
+def load_series(source, *, every: int = 1, beams=None, geometry=None, label=None) -> Series:
+    """Read the frames of a source (see the module docstring) into memory.
+
+    Parameters
+    ----------
+    source : path-like or flexdae.Results
+    every : int
+        Keep every ``every``-th time of the source.
+    beams, geometry : dict, optional
+        Passed to ``flexdae.export.snapshot`` for .h5 and ``Results`` sources.
+    label : str, optional
+        Name shown over the run in side-by-side videos.
+    """
+    from flexdae import Results
+    from flexdae.export import _check_every, iter_snapshots
+
+    every = _check_every(every)
+    results = None
+    if isinstance(source, Results):
+        results, default_label = source, "run"
+    else:
+        path = Path(source)
+        if not path.exists():
+            raise InputError(f"animation source {str(path)!r} does not exist")
+        if path.is_dir():
+            path = _find_pvd(path)
+        default_label = path.parent.name if path.stem in ("results", "motion") else path.stem
+        if path.suffix in (".h5", ".hdf5"):
+            results = Results.load(path)
+        elif path.suffix != ".pvd":
+            raise InputError(f"animation source {str(path)!r}: expected a .pvd, .h5 or a folder")
+    label = label or default_label
+    if results is not None:
+        times, frames = [], []
+        for _, t, parts in iter_snapshots(results, beams=beams, geometry=geometry, every=every):
+            times.append(t)
+            frames.append({n: _shape_from_part(p) for n, p in parts.items()})
+        return Series(label, np.array(times), frames)
+    pv = require("pyvista")
+    entries = read_pvd(path)
+    times = sorted({e[0] for e in entries})[::every]
+    keep = set(times)
+    by_time = {t: [] for t in times}
+    for e in sorted(entries, key=lambda e: (e[0], e[1])):
+        if e[0] in keep:
+            by_time[e[0]].append(e)
+    cache = {}
+    frames = []
+    for t in times:
+        frame = {}
+        for _, _, name, file in by_time[t]:
+            if file not in cache:
+                if not file.exists():
+                    raise InputError(f"{path}: the collection names {file}, which does not exist")
+                cache[file] = _shape_from_vtk(name, pv.read(file))
+            frame[name] = cache[file]  # the ground file is shared by all times
+        frames.append(frame)
+    return Series(label, np.array(times), frames)
+
+
+# -- geometry of a frame ---------------------------------------------------------------
+def centre_line(shape: Shape, magnify: float, refine: int) -> np.ndarray:
+    """Deformed centre line of a flexible body, shape (elements * refine + 1, 3) [m].
+
+    Hermite (transverse) and linear (axial) interpolation of the nodal
+    displacements and rotations in the body frame, magnified ``magnify``
+    times: r(xi) = R + A (s0(xi) + k S(xi) u_e).
+    """
+    ref = shape.point_data["reference_position"][:, :2]
+    u = shape.point_data["displacement"][:, :2]
+    rot = shape.point_data["rotation"]
+    axis = ref[-1] - ref[0]
+    axis = axis / np.linalg.norm(axis)
+    A = np.array([[axis[0], -axis[1]], [axis[1], axis[0]]])
+    xi = np.linspace(0.0, 1.0, refine + 1)
+    out = [ref[:1]]
+    for e in range(len(ref) - 1):
+        Le = np.linalg.norm(ref[e + 1] - ref[e])
+        ue = np.array([u[e, 0], u[e, 1], rot[e], u[e + 1, 0], u[e + 1, 1], rot[e + 1]])
+        s = np.column_stack([xi * Le, np.zeros_like(xi)]) + magnify * (shape_functions(xi, Le) @ ue)
+        out.append((ref[e] + s @ A.T)[1:])
+    pts = np.vstack(out)
+    return np.column_stack([pts, np.zeros(len(pts))])
+
+
+def _values(shape: Shape, fieldname: str):
+    """(values, "point"|"cell") of a field on a flexible body, vectors as magnitudes."""
+    if fieldname in shape.cell_data:
+        v, where = np.asarray(shape.cell_data[fieldname], float), "cell"
+    elif fieldname in shape.point_data:
+        v, where = np.asarray(shape.point_data[fieldname], float), "point"
+    else:
+        raise InputError(
+            f"field {fieldname!r} is not in the data of body {shape.name!r} (cell data: "
+            f"{sorted(shape.cell_data)}; point data: {sorted(shape.point_data)}). Element "
+            "forces and stresses need the beams: export with flexdae.export.export_case / "
+            "`flexdae run CASE --export vtu`, or pass beams= (animate --case for .h5 files)"
+        )
+    if v.ndim == 2:
+        v = np.linalg.norm(v, axis=1)
+    return v * UNITS.get(fieldname, ("", "", 1.0))[2], where
+
+
+@dataclass
+class _Drawn:
+    """Plain arrays of one body as drawn in one frame (VTK line-cell layout)."""
+
+    kind: str
+    points: np.ndarray  # (p, 3)
+    lines: np.ndarray  # flat VTK lines [n, i0, ..., n, j0, ...]
+    vert_points: np.ndarray  # (v, 3)
+    scalars: np.ndarray | None = None  # (p,) point values, already scaled to display units
+    reference: np.ndarray | None = None  # (2, 3): chord of the undeformed frame
+
+
+def _segments_flat(pairs: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.full(len(pairs), 2), pairs]).ravel().astype(np.int64)
+
+
+def _draw(shape: Shape, fieldname, magnify, refine) -> _Drawn:
+    """A body's drawing: one polyline per element, values per point (cell values held)."""
+    if shape.kind != "flexible":
+        return _Drawn(
+            shape.kind, shape.points, _segments_flat(shape.lines), shape.points[shape.verts]
+        )
+    curve = centre_line(shape, magnify, refine)
+    ne = (len(curve) - 1) // refine
+    # element e owns points e*refine .. (e+1)*refine; duplicate the shared ends so
+    # each element is its own polyline (cell values stay constant along it)
+    idx = np.arange(refine + 1)[None, :] + refine * np.arange(ne)[:, None]  # (ne, refine+1)
+    pts = curve[idx.ravel()]
+    block = np.arange(ne * (refine + 1)).reshape(ne, refine + 1)
+    lines = np.column_stack([np.full(ne, refine + 1), block]).ravel().astype(np.int64)
+    scalars = None
+    if fieldname is not None:
+        v, where = _values(shape, fieldname)
+        if where == "cell":
+            scalars = np.repeat(v, refine + 1)
+        else:
+            xi = np.linspace(0.0, 1.0, refine + 1)
+            scalars = ((1 - xi)[None, :] * v[:-1, None] + xi[None, :] * v[1:, None]).ravel()
+    ref = shape.point_data["reference_position"][[0, -1]]
+    return _Drawn("flexible", pts, lines, np.zeros((0, 3)), scalars, ref)
+
+
+def _nice_at_most(x: float) -> float:
+    """Largest of 1, 1.5, 2, 3, 4, 5, 6, 8 x 10^k not above x (x > 0)."""
+    e = math.floor(math.log10(x))
+    for m in (8, 6, 5, 4, 3, 2, 1.5, 1):
+        if m * 10.0**e <= x * (1 + 1e-12):
+            return m * 10.0**e
+    return 10.0 ** (e - 1) * 8
+
+
+def default_magnify(series_list, fraction: float = 0.10) -> float:
+    """Magnification putting the largest deformation at 6.7-10 % of the mechanism size.
+
+    Size: diagonal of the bounding box of every point over all frames;
+    deformation: the largest |u_j| of any flexible body. Never below 1.
+    """
+    pts = np.vstack(
+        [s.points[:, :2] for ser in series_list for f in ser.frames for s in f.values()]
+    )
+    size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    umax = max(
+        (
+            float(np.linalg.norm(s.point_data["displacement"][:, :2], axis=1).max())
+            for ser in series_list
+            for f in ser.frames
+            for s in f.values()
+            if s.kind == "flexible"
+        ),
+        default=0.0,
+    )
+    if umax <= 0.0 or size <= 0.0:
+        return 1.0
+    return max(1.0, _nice_at_most(fraction * size / umax))
+
+
+# -- the scene -------------------------------------------------------------------------
+class _Scene:
+    """Plotter, persistent meshes and actors; ``render(i)`` returns frame i's image."""
+
+    def __init__(
+        self,
+        series_list,
+        *,
+        field,
+        magnify,
+        window_size,
+        refine=8,
+        cmap=None,
+        clim=None,
+        show_labels=False,
+        multi_samples=0,
+    ):
+        check_rendering()
+        self.pv = pv = require("pyvista")
+        self.series = series_list
+        self.field = field
+        self.refine = int(refine)
+        if self.refine < 1:
+            raise InputError(f"refine must be >= 1, got {refine!r}")
+        if magnify is None:
+            self.magnify = default_magnify(series_list)
+        elif isinstance(magnify, (int, float)) and not isinstance(magnify, bool):
+            self.magnify = float(magnify)
+        else:
+            raise InputError(f"magnify must be a number, got {magnify!r}")
+        if not (self.magnify > 0 and math.isfinite(self.magnify)):
+            raise InputError(f"magnify must be positive, got {magnify!r}")
+        logger.info("deformation magnified x%g", self.magnify)
+        base = series_list[0]
+        self.index = [np.arange(len(base.times))]
+        for ser in series_list[1:]:
+            j = np.searchsorted(ser.times, base.times).clip(0, len(ser.times) - 1)
+            jm = (j - 1).clip(0)
+            j = np.where(
+                np.abs(ser.times[jm] - base.times) <= np.abs(ser.times[j] - base.times), jm, j
+            )
+            self.index.append(j)
+        # every frame drawn once up front: the bounds and colour range of the whole motion
+        self.drawn = [
+            [
+                {n: _draw(s, field, self.magnify, self.refine) for n, s in f.items()}
+                for f in ser.frames
+            ]
+            for ser in series_list
+        ]
+        allp = [d.points for sd in self.drawn for f in sd for d in f.values()]
+        allp += [d.vert_points for sd in self.drawn for f in sd for d in f.values()]
+        allp = np.vstack([p for p in allp if len(p)])
+        lo, hi = allp[:, :2].min(axis=0), allp[:, :2].max(axis=0)
+        self.size = float(max(np.linalg.norm(hi - lo), 1e-9))
+        self.radius = 0.008 * self.size
+        pad = 4 * self.radius
+        lo, hi = lo - pad, hi + pad
+        vals = [
+            d.scalars for sd in self.drawn for f in sd for d in f.values() if d.scalars is not None
+        ]
+        if field is not None and not vals:
+            raise InputError(f"field {field!r}: there is no flexible body to colour")
+        if field is not None and clim is None:
+            allv = np.concatenate(vals)
+            vmin, vmax = float(np.nanmin(allv)), float(np.nanmax(allv))
+            if vmin < 0.0 < vmax or vmax <= 0.0 < -vmin:
+                m = max(abs(vmin), abs(vmax))
+                clim = (-m, m)
+            else:
+                clim = (min(vmin, 0.0), vmax)
+            if clim[1] <= clim[0]:
+                clim = (clim[0] - 1.0, clim[0] + 1.0)
+        self.clim = clim
+        if cmap is None:
+            cmap = "coolwarm" if clim is not None and clim[0] < 0 else "viridis"
+        self.cmap = cmap
+        label, unit, _ = UNITS.get(field, (field, "", 1.0)) if field else ("", "", 1.0)
+        bar_title = f"{label}\n[{unit}]" if unit else str(label)
+
+        n = len(series_list)
+        W, H = window_size
+        # colour bar at the right of the (last) view; its title needs room in a narrow view
+        self.bar_x = 0.86 if n == 1 else 0.74
+        self.plotter = pl = pv.Plotter(
+            off_screen=True, window_size=(int(W), int(H)), shape=(1, n), border=False
+        )
+        # MSAA is the cost of software rendering: 8 samples (pyvista's default) made a
+        # 1280x720 frame 3.3x slower on llvmpipe than none
+        pl.render_window.SetMultiSamples(int(multi_samples))
+        fs = max(8, round(14 * H / 720))
+        dt = np.diff(base.times)
+        dt = dt[dt > 0]
+        self.tdigits = max(1, math.ceil(-math.log10(dt.min()) - 1e-6)) if len(dt) else 3
+        self.meshes, self.time_text = [], []
+        for c, ser in enumerate(series_list):
+            pl.subplot(0, c)
+            pl.set_background(BACKGROUND)
+            first = self.drawn[c][0]
+            meshes = {}
+            for name, d in first.items():
+                if d.kind == "flexible":
+                    ref = pv.PolyData(d.reference.copy(), lines=np.array([2, 0, 1]))
+                    pl.add_mesh(ref, color=REFERENCE_COLOR, line_width=2)
+                    tube = self._tube(d)
+                    kw = {"color": (0.2, 0.4, 0.8)}
+                    if field is not None:
+                        kw = {
+                            "scalars": "value",
+                            "clim": clim,
+                            "cmap": cmap,
+                            "show_scalar_bar": c == n - 1,
+                            "scalar_bar_args": {
+                                "title": bar_title,
+                                "vertical": True,
+                                "position_x": self.bar_x,
+                                "position_y": 0.12,
+                                "width": 0.06 * n,
+                                "height": 0.66,
+                                "fmt": "%.3g",
+                                "color": "black",
+                                "title_font_size": fs,
+                                "label_font_size": fs,
+                                "n_labels": 5,
+                            },
+                        }
+                    pl.add_mesh(tube, smooth_shading=True, **kw)
+                    meshes[name] = {"tube": tube, "ref": ref}
+                else:
+                    color = RIGID_COLOR if d.kind == "rigid" else GROUND_COLOR
+                    r = self.radius * (1.5 if d.kind == "rigid" else 0.8)
+                    m = {}
+                    if len(d.lines):
+                        m["lines"] = self._segments(d, r)
+                        pl.add_mesh(m["lines"], color=color, smooth_shading=True)
+                    if len(d.vert_points):
+                        m["verts"] = self._spheres(d, 1.6 * r)
+                        pl.add_mesh(m["verts"], color=color, smooth_shading=True)
+                    meshes[name] = m
+            self.meshes.append(meshes)
+            self.time_text.append(
+                pl.add_text("t", position=(0.02, 0.93), viewport=True, font_size=fs, color="black")
+            )
+            pl.add_text(
+                f"deformation x{self.magnify:g}",
+                position=(0.02, 0.03),
+                viewport=True,
+                font_size=max(8, fs - 2),
+                color="black",
+            )
+            if show_labels:
+                pl.add_text(
+                    ser.label, position=(0.40, 0.93), viewport=True, font_size=fs, color="black"
+                )
+            self._camera(lo, hi, W / n / H)
+
+    # geometry builders (a new PolyData each frame, copied into the persistent mesh)
+    def _tube(self, d: _Drawn):
+        poly = self.pv.PolyData(d.points.copy(), lines=d.lines)
+        if d.scalars is not None:
+            poly.point_data["value"] = d.scalars
+        return poly.tube(radius=self.radius, n_sides=16, capping=False)
+
+    def _segments(self, d: _Drawn, r):
+        return self.pv.PolyData(d.points.copy(), lines=d.lines).tube(radius=r, n_sides=12)
+
+    def _spheres(self, d: _Drawn, r):
+        pv = self.pv
+        sphere = pv.Sphere(radius=r, theta_resolution=16, phi_resolution=16)
+        return pv.PolyData(d.vert_points.copy()).glyph(geom=sphere, scale=False, orient=False)
+
+    def _camera(self, lo, hi, aspect):
+        # leave the right of the view for the colour bar, the top and bottom for text
+        x0, x1, y0, y1 = 0.03, self.bar_x - 0.04, 0.09, 0.90
+        w, h = hi - lo
+        scale = max(h / (2 * (y1 - y0)), w / (2 * (x1 - x0) * aspect))
+        cx, cy = (lo + hi) / 2
+        fx = cx - ((x0 + x1) / 2 - 0.5) * 2 * scale * aspect
+        fy = cy - ((y0 + y1) / 2 - 0.5) * 2 * scale
+        pl = self.plotter
+        pl.camera_position = [(fx, fy, 10 * self.size), (fx, fy, 0.0), (0.0, 1.0, 0.0)]
+        pl.enable_parallel_projection()
+        pl.camera.parallel_scale = scale
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.series[0].times)
+
+    def render(self, i: int) -> np.ndarray:
+        """Image of frame ``i``, shape (H, W, 3), uint8."""
+        for c, ser in enumerate(self.series):
+            j = int(self.index[c][i])
+            for name, d in self.drawn[c][j].items():
+                m = self.meshes[c].get(name)
+                if m is None:
+                    raise InputError(f"{ser.label}: body {name!r} appears after the first frame")
+                if d.kind == "flexible":
+                    m["tube"].copy_from(self._tube(d))
+                    m["ref"].points = d.reference
+                elif d.kind == "rigid":
+                    if "lines" in m:
+                        m["lines"].copy_from(self._segments(d, self.radius * 1.5))
+                    if "verts" in m:
+                        m["verts"].copy_from(self._spheres(d, 2.4 * self.radius))
+            self.time_text[c].SetInput(f"t = {ser.times[j]:.{self.tdigits}f} s")
+        self.plotter.render()
+        return np.asarray(self.plotter.screenshot(return_img=True))
+
+    def close(self):
+        self.plotter.close()
+
+
+# -- writers ---------------------------------------------------------------------------
+class _Mp4:
+    def __init__(self, path, size, fps):
+        ffmpeg = require("imageio_ffmpeg")
+        W, H = size
+        if W % 2 or H % 2:
+            raise InputError(f"window_size {size}: an .mp4 needs even width and height")
+        self.gen = ffmpeg.write_frames(
+            str(path),
+            (int(W), int(H)),
+            fps=fps,
+            codec="libx264",
+            pix_fmt_out="yuv420p",
+            quality=8,
+            macro_block_size=2,
+            ffmpeg_log_level="error",
+        )
+        self.gen.send(None)
+
+    def add(self, img):
+        self.gen.send(np.ascontiguousarray(img[..., :3]))
+
+    def close(self):
+        self.gen.close()
+
+
+class _Gif:
+    def __init__(self, path, size, fps):
+        self.iio = require("imageio.v3")
+        self.path, self.fps, self.frames = path, fps, []
+
+    def add(self, img):
+        self.frames.append(np.asarray(img[..., :3]))
+
+    def close(self):
+        self.iio.imwrite(
+            self.path, np.stack(self.frames), duration=1000.0 / self.fps, loop=0, plugin="pillow"
+        )
+
+
+def _progress(total, progress):
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="frame", disable=not show, leave=False)
+
+
+def _sources(source, side_by_side, every, beams, geometry, labels):
+    labels = list(labels) if labels is not None else [None, None]
+    if len(labels) != (2 if side_by_side is not None else 1) and labels != [None, None]:
+        raise InputError(f"labels {labels!r}: give one label per source")
+    out = [load_series(source, every=every, beams=beams, geometry=geometry, label=labels[0])]
+    if side_by_side is not None:
+        out.append(
+            load_series(side_by_side, every=every, beams=beams, geometry=geometry, label=labels[1])
+        )
+    return out
+
+
+def animate(
+    source,
+    out_path,
+    *,
+    field: str | None = "max_bending_stress",
+    magnify: float | None = None,
+    every: int = 1,
+    fps: float = 30,
+    side_by_side=None,
+    window_size: tuple[int, int] = (1280, 720),
+    labels=None,
+    beams: dict | None = None,
+    geometry: dict | None = None,
+    refine: int = 8,
+    cmap: str | None = None,
+    clim: tuple[float, float] | None = None,
+    multi_samples: int = 0,
+    progress: bool | None = None,
+) -> Path:
+    """Render a run (or two, side by side) to an .mp4 or .gif, off-screen.
+
+    Parameters
+    ----------
+    source : path-like or flexdae.Results
+        A .pvd, a folder with one, a Results .h5 file, or a Results.
+    out_path : path-like
+        ``.mp4`` (H.264 through imageio-ffmpeg) or ``.gif``.
+    field : str or None
+        Cell or point array of the flexible bodies to colour by (see
+        ``flexdae.export``); vectors by magnitude; None: one colour.
+    magnify : float, optional
+        Deformation magnification; default ``default_magnify`` (largest
+        deformation 6.7-10 % of the mechanism size). Shown on screen.
+    every : int
+        Draw every ``every``-th time of the source.
+    fps : float
+        Frames per second of the video.
+    side_by_side : source, optional
+        A second run drawn to the right, same camera, colour range and
+        magnification, frames matched by nearest time.
+    window_size : (int, int)
+        Video width and height [pixels] (even for .mp4).
+    labels : sequence of str, optional
+        Titles of the runs (default the source names; shown side by side).
+    beams, geometry : dict, optional
+        For .h5 / Results sources (see ``flexdae.export.snapshot``).
+    refine : int
+        Points per element of the drawn centre line.
+    cmap, clim : optional
+        Colour map and range (scaled units, e.g. MPa); default viridis from
+        0 for fields that do not change sign, coolwarm symmetric otherwise.
+    multi_samples : int
+        MSAA samples (0: none, fastest; 4-8 for smoother edges, 2.5-3.3x
+        slower with software OpenGL).
+    progress : bool, optional
+        tqdm progress bar; default when stderr is a terminal.
+
+    Returns
+    -------
+    Path
+        ``out_path``.
+    """
+    out_path = Path(out_path)
+    suffix = out_path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise InputError(f"animation output {str(out_path)!r}: use a .mp4 or .gif file name")
+    if not fps > 0:
+        raise InputError(f"fps must be positive, got {fps!r}")
+    series = _sources(source, side_by_side, every, beams, geometry, labels)
+    scene = _Scene(
+        series,
+        field=field,
+        magnify=magnify,
+        window_size=window_size,
+        refine=refine,
+        cmap=cmap,
+        clim=clim,
+        show_labels=side_by_side is not None or labels is not None,
+        multi_samples=multi_samples,
+    )
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    writer = None
+    bar = _progress(scene.n_frames, progress)
+    try:
+        writer = (_Mp4 if suffix == ".mp4" else _Gif)(out_path, window_size, fps)
+        for i in range(scene.n_frames):
+            writer.add(scene.render(i))
+            if bar is not None:
+                bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+        scene.close()
+        if writer is not None:
+            writer.close()
+    logger.info("wrote %d frames to %s", scene.n_frames, out_path)
+    return out_path
+
+
+def render_frame(
+    source,
+    index: int = 0,
+    out_png=None,
+    *,
+    field: str | None = "max_bending_stress",
+    magnify: float | None = None,
+    every: int = 1,
+    side_by_side=None,
+    window_size: tuple[int, int] = (1280, 720),
+    labels=None,
+    beams: dict | None = None,
+    geometry: dict | None = None,
+    refine: int = 8,
+    cmap: str | None = None,
+    clim: tuple[float, float] | None = None,
+    multi_samples: int = 0,
+) -> np.ndarray:
+    """One frame of ``animate`` (same framing, colours, magnification) as an image.
+
+    Returns
+    -------
+    ndarray, shape (H, W, 3), uint8
+        Also written to ``out_png`` when given.
+    """
+    series = _sources(source, side_by_side, every, beams, geometry, labels)
+    n = len(series[0].times)
+    if not -n <= index < n:
+        raise InputError(f"frame index {index} out of range: the source has {n} frames")
+    scene = _Scene(
+        series,
+        field=field,
+        magnify=magnify,
+        window_size=window_size,
+        refine=refine,
+        cmap=cmap,
+        clim=clim,
+        show_labels=side_by_side is not None or labels is not None,
+        multi_samples=multi_samples,
+    )
+    try:
+        img = scene.render(index % n)
+    finally:
+        scene.close()
+    if out_png is not None:
+        require("imageio.v3").imwrite(out_png, img)
+    return img
