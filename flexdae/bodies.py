@@ -39,6 +39,18 @@ def drot(theta: float) -> np.ndarray:
     return np.array([[-s, -c], [c, -s]])
 
 
+def rot_many(theta: np.ndarray) -> np.ndarray:
+    """A(theta) for an array of angles, shape (T, 2, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def drot_many(theta: np.ndarray) -> np.ndarray:
+    """B(theta) = dA/dtheta for an array of angles, shape (T, 2, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([np.stack([-s, -c], -1), np.stack([c, -s], -1)], -2)
+
+
 @dataclass(frozen=True)
 class PointOp:
     """A material point of a body: s = s0 + E q_f in the body frame.
@@ -330,6 +342,45 @@ class BodyDynamics:
         Jv[3:, 3:] = 2 * w * self.G + self.D
         return Jx, Jv
 
+    # -- many states at once (post-processing at output times) ----------------
+    def mass_many(self, X) -> np.ndarray:
+        """mass() for states X, shape (T, n) -> (T, n, n)."""
+        T = X.shape[0]
+        qf = X[:, 3:]
+        A, B = rot_many(X[:, 2]), drot_many(X[:, 2])
+        sbar = self.c0 + qf @ self.C.T
+        M = np.empty((T, self.n, self.n))
+        M[:, :2, :2] = self.m * np.eye(2)
+        Bs = np.einsum("tab,tb->ta", B, sbar)
+        M[:, :2, 2] = Bs
+        M[:, 2, :2] = Bs
+        M[:, 2, 2] = self.J0 + 2 * qf @ self.c_sq + np.einsum("ti,ij,tj->t", qf, self.Mff, qf)
+        AC = A @ self.C
+        M[:, :2, 3:] = AC
+        M[:, 3:, :2] = AC.transpose(0, 2, 1)
+        btf = self.b0 + qf @ self.G.T
+        M[:, 2, 3:] = btf
+        M[:, 3:, 2] = btf
+        M[:, 3:, 3:] = self.Mff
+        return M
+
+    def forces_many(self, X, V) -> np.ndarray:
+        """forces() for states (X, V), shape (T, n) -> (T, n)."""
+        qf, w, vf = X[:, 3:], V[:, 2], V[:, 3:]
+        A, B = rot_many(X[:, 2]), drot_many(X[:, 2])
+        sbar = self.c0 + qf @ self.C.T
+        Cvf = vf @ self.C.T
+        csq = self.c_sq + qf @ self.Mff
+        Q = np.empty_like(X)
+        Q[:, :2] = np.einsum("tab,tb->ta", A, sbar) * (w**2)[:, None] - 2 * w[:, None] * np.einsum(
+            "tab,tb->ta", B, Cvf
+        )
+        Q[:, 2] = -2 * w * np.einsum("ti,ti->t", csq, vf)
+        Q[:, 3:] = (
+            (w**2)[:, None] * csq - 2 * w[:, None] * (vf @ self.G.T) - qf @ self.K.T - vf @ self.D.T
+        )
+        return Q
+
     def kinetic_energy(self, x, v) -> float:
         return 0.5 * v @ self.mass(x) @ v
 
@@ -388,6 +439,26 @@ class PointKinematics:
         out[:, 3:] = v[2] * (B @ self.E)
         return out
 
+    def value_many(self, X):
+        s = self.s0 + X[:, 3:] @ self.E.T
+        return X[:, :2] + np.einsum("tab,tb->ta", rot_many(X[:, 2]), s)
+
+    def jac_many(self, X):
+        T = X.shape[0]
+        s = self.s0 + X[:, 3:] @ self.E.T
+        J = np.empty((T, 2, self.n))
+        J[:, :, :2] = np.eye(2)
+        J[:, :, 2] = np.einsum("tab,tb->ta", drot_many(X[:, 2]), s)
+        J[:, :, 3:] = rot_many(X[:, 2]) @ self.E
+        return J
+
+    def quad_many(self, X, V):
+        s = self.s0 + X[:, 3:] @ self.E.T
+        w = V[:, 2:3]
+        As = np.einsum("tab,tb->ta", rot_many(X[:, 2]), s)
+        BEv = np.einsum("tab,tb->ta", drot_many(X[:, 2]), V[:, 3:] @ self.E.T)
+        return -As * w**2 + 2 * w * BEv
+
     def quad(self, x, v):
         """The velocity-dependent part of the acceleration: r'' = J x'' + quad."""
         A, B = rot(x[2]), drot(x[2])
@@ -418,3 +489,14 @@ class CoordinateKinematics:
 
     def quad(self, x, v):
         return np.zeros(1)
+
+    def value_many(self, X):
+        return X[:, self.k : self.k + 1]
+
+    def jac_many(self, X):
+        J = np.zeros((X.shape[0], 1, self.n))
+        J[:, 0, self.k] = 1.0
+        return J
+
+    def quad_many(self, X, V):
+        return np.zeros((X.shape[0], 1))

@@ -152,6 +152,32 @@ class ResolvedConstraint:
             out -= self.motion.f(t)
         return out
 
+    def _motion_many(self, fn, t):
+        return np.fromiter((fn(tk) for tk in t), float, t.size)[:, None]
+
+    def phi_many(self, Xs, t):
+        """phi() at many times: Xs per-body (T, n_i), t (T,) -> (T, nrows)."""
+        out = np.tile(-self.c, (t.size, 1))
+        for tm in self.terms:
+            out += tm.kin.value_many(Xs[tm.body]) @ tm.L.T
+        if self.motion is not None:
+            out -= self._motion_many(self.motion.f, t)
+        return out
+
+    def phi_t_many(self, t):
+        if self.motion is None:
+            return np.zeros((t.size, self.nrows))
+        return -np.repeat(self._motion_many(self.motion.df, t), self.nrows, axis=1)
+
+    def gamma_many(self, Xs, Vs, t):
+        if self.motion is None:
+            out = np.zeros((t.size, self.nrows))
+        else:
+            out = np.repeat(self._motion_many(self.motion.ddf, t), self.nrows, axis=1)
+        for tm in self.terms:
+            out -= tm.kin.quad_many(Xs[tm.body], Vs[tm.body]) @ tm.L.T
+        return out
+
     def phi_t(self, t):
         return -np.full(self.nrows, self.motion.df(t)) if self.motion else np.zeros(self.nrows)
 

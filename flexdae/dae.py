@@ -196,6 +196,94 @@ class System:
 
         return jacobian
 
+    # -- many output times at once (post-processing) ------------------------------
+    def split_many(self, Q):
+        return [Q[:, s] for s in self.sl]
+
+    def mass_many(self, Q) -> np.ndarray:
+        M = np.zeros((Q.shape[0], self.nq, self.nq))
+        for d, s in zip(self.dyn, self.sl):
+            M[:, s, s] = d.mass_many(Q[:, s])
+        return M
+
+    def applied_many(self, t, Q, V) -> np.ndarray:
+        F = np.empty_like(Q)
+        for d, s in zip(self.dyn, self.sl):
+            F[:, s] = d.forces_many(Q[:, s], V[:, s])
+        for f in self.forces:  # few and cheap: one call per output time
+            for k in range(t.size):
+                xs, vs = self.split(Q[k]), self.split(V[k])
+                for i, Qi in f.generalized(t[k], xs, vs).items():
+                    F[k, self.sl[i]] += Qi
+        return F
+
+    def phi_q_many(self, Q) -> np.ndarray:
+        Xs = self.split_many(Q)
+        P = np.zeros((Q.shape[0], self.nc, self.nq))
+        for c, s in zip(self.constraints, self.cl):
+            for tm in c.terms:
+                P[:, s, self.sl[tm.body]] += tm.L @ tm.kin.jac_many(Xs[tm.body])
+        return P
+
+    def phi_many(self, Q, t) -> np.ndarray:
+        Xs = self.split_many(Q)
+        out = np.empty((t.size, self.nc))
+        for c, s in zip(self.constraints, self.cl):
+            out[:, s] = c.phi_many(Xs, t)
+        return out
+
+    def phi_t_many(self, t) -> np.ndarray:
+        out = np.empty((t.size, self.nc))
+        for c, s in zip(self.constraints, self.cl):
+            out[:, s] = c.phi_t_many(t)
+        return out
+
+    def gamma_many(self, Q, V, t) -> np.ndarray:
+        Xs, Vs = self.split_many(Q), self.split_many(V)
+        out = np.empty((t.size, self.nc))
+        for c, s in zip(self.constraints, self.cl):
+            out[:, s] = c.gamma_many(Xs, Vs, t)
+        return out
+
+    def outputs_many(self, t, Q, V) -> dict:
+        """Index-1 accelerations and multipliers, drift and energies at many times.
+
+        The same equations as ``index1``, ``phi``, ``energy`` evaluated for all
+        output times in a few batched products.
+
+        Returns
+        -------
+        dict with ``a`` (T, nq), ``lam`` (T, nc), ``drift_position``,
+        ``drift_velocity``, ``kinetic``, ``strain``, ``potential`` (T,).
+        """
+        T, n = t.size, self.nq
+        M = self.mass_many(Q)
+        P = self.phi_q_many(Q)
+        A = np.zeros((T, n + self.nc, n + self.nc))
+        A[:, :n, :n] = M
+        A[:, :n, n:] = P.transpose(0, 2, 1)
+        A[:, n:, :n] = P
+        rhs = np.concatenate([self.applied_many(t, Q, V), self.gamma_many(Q, V, t)], axis=1)
+        sol = np.linalg.solve(A, rhs[..., None])[..., 0]
+        PV = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
+        strain = np.zeros(T)
+        for d, s in zip(self.dyn, self.sl):
+            qf = Q[:, s][:, 3:]
+            strain += 0.5 * np.einsum("ti,ij,tj->t", qf, d.K, qf)
+        pot = np.zeros(T)
+        for f in self.forces:
+            if hasattr(f, "potential"):
+                pot += [f.potential(self.split(Q[k])) for k in range(T)]
+        return {
+            "a": sol[:, :n],
+            "lam": sol[:, n:],
+            "drift_position": np.abs(self.phi_many(Q, t)).max(axis=1, initial=0.0),
+            "drift_velocity": np.abs(PV).max(axis=1, initial=0.0),
+            "kinetic": 0.5 * np.einsum("ti,tij,tj->t", V, M, V),
+            "strain": strain,
+            "potential": pot,
+        }
+
     # -- energies -----------------------------------------------------------------
     def energy(self, q, v) -> dict:
         """Kinetic, strain and potential (of conservative applied forces) energy [J]."""

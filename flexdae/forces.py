@@ -152,6 +152,19 @@ class _PointForce:
         return {(self.i, self.i): (Jx, None)}
 
 
+def _copy_coords(arr):
+    """Copy per-body coordinates given as a list (System) or a dict (set-up)."""
+    if isinstance(arr, dict):
+        return {key: val.copy() for key, val in arr.items()}
+    return [val.copy() for val in arr]
+
+
+def _zero_coords(arr):
+    if isinstance(arr, dict):
+        return {key: np.zeros_like(val) for key, val in arr.items()}
+    return [np.zeros_like(val) for val in arr]
+
+
 class SpringDamper(Force):
     """Translational spring-damper between two points (or a point and the ground).
 
@@ -242,8 +255,7 @@ class _SpringDamper:
                 cols = []
                 for k in range(n):
                     sc = h * max(1.0, abs(arr[j][k]))
-                    plus = {key: val.copy() for key, val in arr.items()}
-                    minus = {key: val.copy() for key, val in arr.items()}
+                    plus, minus = _copy_coords(arr), _copy_coords(arr)
                     plus[j][k] += sc
                     minus[j][k] -= sc
                     gp = (
@@ -268,8 +280,8 @@ class _SpringDamper:
         return out
 
     def potential(self, xs):
-        v0 = {i: np.zeros_like(x) for i, x in xs.items()}
-        return 0.5 * self.k * (self._geom(xs, v0)[1] - self.l0) ** 2
+        # the velocities do not enter the length; any same-shaped container works
+        return 0.5 * self.k * (self._geom(xs, _zero_coords(xs))[1] - self.l0) ** 2
 
 
 class TorsionalSpringDamper(Force):
@@ -332,5 +344,5 @@ class _Torsional:
         return out
 
     def potential(self, xs):
-        th, _ = self._rel(xs, {i: xs[i] for i in xs})
+        th, _ = self._rel(xs, xs)  # the velocity part of _rel is not used here
         return 0.5 * self.k * th**2

@@ -319,21 +319,24 @@ def _last_step(tsteps, t_outs):
     return float(tsteps[-1] - tsteps[-2])
 
 
+_CHUNK = 2000  # output times per batched post-processing call
+
+
 def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
     L = system.layout
     T = t.size
     q, v = Y[:, L.q()], Y[:, L.v()]
     a = np.empty_like(q)
     lam = np.empty((T, system.nc))
-    dpos = np.empty(T)
-    dvel = np.empty(T)
+    dpos, dvel = np.empty(T), np.empty(T)
     energy = {"kinetic": np.empty(T), "strain": np.empty(T), "potential": np.empty(T)}
-    for k in range(T):
-        a[k], lam[k] = system.index1(t[k], q[k], v[k])
-        dpos[k] = np.abs(system.phi(q[k], t[k])).max(initial=0.0)
-        dvel[k] = np.abs(system.phi_q(q[k]) @ v[k] + system.phi_t(t[k])).max(initial=0.0)
-        for key, val in system.energy(q[k], v[k]).items():
-            energy[key][k] = val
+    for k0 in range(0, T, _CHUNK):  # chunks bound the (T, n, n) temporaries
+        k1 = min(T, k0 + _CHUNK)
+        o = system.outputs_many(t[k0:k1], q[k0:k1], v[k0:k1])
+        a[k0:k1], lam[k0:k1] = o["a"], o["lam"]
+        dpos[k0:k1], dvel[k0:k1] = o["drift_position"], o["drift_velocity"]
+        for key in energy:
+            energy[key][k0:k1] = o[key]
     bodies = {}
     for b, s in zip(system.model.bodies, system.sl):
         if b.n_elastic or hasattr(b, "modes"):
