@@ -120,7 +120,9 @@ def add_export_commands(subparsers) -> None:
         "bending_moment_start, displacement, velocity, ...; 'none': one colour)",
     )
     a.add_argument("--magnify", type=float, help="deformation magnification (default: auto)")
-    a.add_argument("--every", type=int, default=1, help="draw every N-th time")
+    a.add_argument(
+        "--every", type=int, default=None, help="draw every N-th time (default: at most 600 frames)"
+    )
     a.add_argument("--fps", type=float, default=30.0)
     a.add_argument("--side-by-side", metavar="SOURCE2", help="a second run, drawn to the right")
     a.add_argument("--labels", nargs="+", metavar="LABEL", help="titles of the runs")

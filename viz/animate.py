@@ -162,14 +162,24 @@ def _find_pvd(folder: Path) -> Path:
     raise InputError(f"{folder}: several .pvd files ({[p.name for p in pvds]}); name one")
 
 
-def load_series(source, *, every: int = 1, beams=None, geometry=None, label=None) -> Series:
+MAX_FRAMES = 600  # default frame budget: ``every=None`` keeps at most this many times
+
+
+def _auto_every(every, n_times: int) -> int:
+    return max(1, -(-n_times // MAX_FRAMES)) if every is None else every
+
+
+def load_series(
+    source, *, every: int | None = None, beams=None, geometry=None, label=None
+) -> Series:
     """Read the frames of a source (see the module docstring) into memory.
 
     Parameters
     ----------
     source : path-like or flexdae.Results
-    every : int
-        Keep every ``every``-th time of the source.
+    every : int or None
+        Keep every ``every``-th time of the source; None: the smallest step
+        that keeps at most MAX_FRAMES times.
     beams, geometry : dict, optional
         Passed to ``flexdae.export.snapshot`` for .h5 and ``Results`` sources.
     label : str, optional
@@ -178,7 +188,6 @@ def load_series(source, *, every: int = 1, beams=None, geometry=None, label=None
     from flexdae import Results
     from flexdae.export import _check_every, iter_snapshots
 
-    every = _check_every(every)
     results = None
     if isinstance(source, Results):
         results, default_label = source, "run"
@@ -195,6 +204,7 @@ def load_series(source, *, every: int = 1, beams=None, geometry=None, label=None
             raise InputError(f"animation source {str(path)!r}: expected a .pvd, .h5 or a folder")
     label = label or default_label
     if results is not None:
+        every = _check_every(_auto_every(every, len(results.t)))
         times, frames = [], []
         for _, t, parts in iter_snapshots(results, beams=beams, geometry=geometry, every=every):
             times.append(t)
@@ -202,7 +212,8 @@ def load_series(source, *, every: int = 1, beams=None, geometry=None, label=None
         return Series(label, np.array(times), frames)
     pv = require("pyvista")
     entries = read_pvd(path)
-    times = sorted({e[0] for e in entries})[::every]
+    all_times = sorted({e[0] for e in entries})
+    times = all_times[:: _check_every(_auto_every(every, len(all_times)))]
     keep = set(times)
     by_time = {t: [] for t in times}
     for e in sorted(entries, key=lambda e: (e[0], e[1])):
@@ -620,7 +631,7 @@ def animate(
     *,
     field: str | None = "max_bending_stress",
     magnify: float | None = None,
-    every: int = 1,
+    every: int | None = None,
     fps: float = 30,
     side_by_side=None,
     window_size: tuple[int, int] = (1280, 720),
@@ -647,8 +658,9 @@ def animate(
     magnify : float, optional
         Deformation magnification; default ``default_magnify`` (largest
         deformation 6.7-10 % of the mechanism size). Shown on screen.
-    every : int
-        Draw every ``every``-th time of the source.
+    every : int or None
+        Draw every ``every``-th time of the source; default: the smallest
+        step that draws at most MAX_FRAMES (600) frames.
     fps : float
         Frames per second of the video.
     side_by_side : source, optional
