@@ -14,6 +14,15 @@ recomputed at every output time from the index-1 system at the integrated
 about its atol, which the huge atol would ruin, so flexdae always gives IDA
 its analytic Jacobian (``dae.System.make_jacobian``).
 
+Jacobian (option ``jacobian``): ``"analytic"`` (default) is flexdae's
+analytic Jacobian; ``"dq"`` is scikit-sundae's column-grouped difference
+quotient over flexdae's sparsity pattern (its increments scale with |y| and
+|h y'|, not with atol, so the excluded variables do not spoil it). Linear
+solver (option ``linsolver``): ``"dense"`` (default), ``"lapackdense"``, or
+``"sparse"`` (SuperLU_MT on the sparsity pattern). The pattern is the union of
+the nonzeros of the analytic Jacobian at three random states: structural
+zeros are exact zeros of every term.
+
 Absolute tolerances per variable type, from ``rtol`` and the model's
 length scale L (largest body size): frame positions rtol*L; angles rtol;
 elastic coordinates rtol*L*1e-2 in translation units (divided by the largest
@@ -26,6 +35,7 @@ from __future__ import annotations
 import difflib
 import logging
 import time
+import warnings
 
 import numpy as np
 
@@ -38,6 +48,8 @@ from .results import BodyInfo, Results
 log = logging.getLogger(__name__)
 
 EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
+LINSOLVERS = ("dense", "lapackdense", "sparse")
+JACOBIANS = ("analytic", "dq")
 
 _OPTIONS = {
     "formulation": "ggl",
@@ -52,6 +64,7 @@ _OPTIONS = {
     "max_step": 0.0,
     "max_order": 5,
     "linsolver": "dense",
+    "jacobian": "analytic",
     "divergence_bound": 1.0,
     "progress": None,
 }
@@ -72,10 +85,12 @@ def _check_options(options):
     rtol = opts["rtol"]
     if not (isinstance(rtol, (int, float)) and 1e-14 <= rtol <= 1e-1):
         raise InputError(f"simulate: rtol must be a number in [1e-14, 0.1], got {rtol!r}")
-    if opts["linsolver"] not in ("dense", "lapackdense"):
+    if opts["linsolver"] not in LINSOLVERS:
         raise InputError(
-            f"simulate: linsolver must be 'dense' or 'lapackdense', got {opts['linsolver']!r}"
+            f"simulate: linsolver must be one of {LINSOLVERS}, got {opts['linsolver']!r}"
         )
+    if opts["jacobian"] not in JACOBIANS:
+        raise InputError(f"simulate: jacobian must be one of {JACOBIANS}, got {opts['jacobian']!r}")
     return opts
 
 
@@ -187,6 +202,7 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     )
 
     counts = {"res": 0, "jac": 0, "steps": 0, "tsteps": []}
+    stats_pattern = N * N
     residual = system.make_residual(formulation)
     jacobian = system.make_jacobian(formulation)
 
@@ -205,9 +221,47 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         ev[0] = 1.0
 
     step_counter.terminal = [False]
-    ida = sun.ida.IDA(
+    pattern = None
+    if opts["linsolver"] == "sparse" or opts["jacobian"] == "dq":
+        pattern = sparsity_pattern(system, formulation)
+        stats_pattern = pattern.nnz
+    if opts["linsolver"] == "sparse" and opts["jacobian"] == "analytic":
+        rows, cols = pattern.indices, np.repeat(np.arange(N), np.diff(pattern.indptr))
+        dense = np.empty((N, N))
+
+        def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
+            counts["jac"] += 1
+            jacobian(t, y, yp, r, cj, dense)
+            JJ[:] = dense[rows, cols]
+
+    with warnings.catch_warnings():
+        # sksundae warns that its DQ routine yields to jacfn when both a
+        # sparsity pattern (for the sparse solver) and jacfn are given: intended.
+        warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
+        ida = _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts)
+    build_time = time.perf_counter() - t_build
+    return _integrate(
+        ida,
+        system,
+        model,
+        formulation,
+        t0,
+        t_out,
+        y0,
+        yp0,
+        opts,
+        counts,
+        residual,
+        stats_pattern,
+        build_time,
+    )
+
+
+def _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts):
+    return sun.ida.IDA(
         res,
-        jacfn=jac,
+        jacfn=jac if opts["jacobian"] == "analytic" else None,
+        sparsity=pattern,
         rtol=opts["rtol"],
         atol=atol,
         linsolver=opts["linsolver"],
@@ -219,12 +273,31 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         num_events=1,
         algebraic_idx=list(range(2 * system.nq, N)),
     )
-    build_time = time.perf_counter() - t_build
+
+
+def _integrate(
+    ida,
+    system,
+    model,
+    formulation,
+    t0,
+    t_out,
+    y0,
+    yp0,
+    opts,
+    counts,
+    residual,
+    stats_pattern,
+    build_time,
+):
+    N = y0.size
+    L = system.layout
 
     T = t_out.size
     Y = np.empty((T, N))
     Y[0] = y0
     k_done = 1
+    ida_jac_evals = 0
     failure = None
     bound = opts["divergence_bound"]
     flex = [
@@ -245,6 +318,7 @@ def simulate(model: Model, t_end: float, **options) -> Results:
             break
         Y[k] = r.y
         k_done = k + 1
+        ida_jac_evals = r.njev
         for s, Psi, Lb in flex:
             defl = np.abs(Psi @ r.y[s][3:]).max()
             if not np.isfinite(defl) or defl > bound * Lb:
@@ -262,9 +336,12 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     counts["steps"] = max(0, len(counts["tsteps"]) - (k_done - 1))
 
     stats = {
+        "jacobian": opts["jacobian"],
+        "linsolver": opts["linsolver"],
+        "jacobian_nonzeros": stats_pattern,
         "steps": counts["steps"],
         "residual_calls": counts["res"],
-        "jacobian_calls": counts["jac"],
+        "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else ida_jac_evals,
         "wall_time": wall,
         "build_time": build_time,
         "n_states": N,
@@ -307,6 +384,23 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         results=results,
         t=t_fail,
     )
+
+
+def sparsity_pattern(system: System, formulation: str):
+    """CSC sparsity of dF/dy + cj dF/dy': union of nonzeros at three random states."""
+    import scipy.sparse as sp
+
+    N = system.layout.size(formulation)
+    jacobian = system.make_jacobian(formulation)
+    rng = np.random.default_rng(12345)
+    nz = np.zeros((N, N), dtype=bool)
+    J = np.empty((N, N))
+    for _ in range(3):
+        y, yp = rng.normal(size=N), rng.normal(size=N)
+        jacobian(0.1 * rng.random(), y, yp, np.zeros(N), 1.0 + rng.random(), J)
+        nz |= J != 0
+    nz |= np.eye(N, dtype=bool)
+    return sp.csc_matrix(nz.astype(float))
 
 
 def _last_step(tsteps, t_outs):
