@@ -237,3 +237,25 @@ def test_cli_animate_png(rendering, run, tmp_path):
     )
     assert iio.imread(out).shape == (240, 320, 3)
     assert main(["animate", str(tmp_path / "missing")]) == 2
+
+
+def test_drive_angle_label_follows_the_crank():
+    """The on-screen crank angle is the direction of the crank's drawn segment.
+
+    For the paper's case driven at 2400 rpm from angle 0, it must equal
+    (omega t) mod 360 degrees (closed form of the driver).
+    """
+    from cases import slider_crank as sc
+    from flexdae.export import case_drawing
+    from viz.animate import _draw, _drive_angle, load_series
+
+    res = sc.run(t_end=0.004, dt_out=1e-4)
+    beams, geometry = case_drawing(sc, {})
+    series = load_series(res, every=7, beams=beams, geometry=geometry)
+    omega = 2400 * 2 * np.pi / 60
+    for t, frame in zip(series.times, series.frames):
+        drawn = {n: _draw(s, None, 1.0, 2) for n, s in frame.items()}
+        name, deg = _drive_angle(drawn)
+        assert name == "crank"
+        expected = np.degrees(omega * t) % 360.0
+        assert abs((deg - expected + 180) % 360 - 180) < 1e-6

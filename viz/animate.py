@@ -318,6 +318,18 @@ def _draw(shape: Shape, fieldname, magnify, refine) -> _Drawn:
     return _Drawn("flexible", pts, lines, np.zeros((0, 3)), scalars, ref)
 
 
+def _drive_angle(frame: dict):
+    """(name, degrees in [0, 360)) of the crank, or of the first rigid body drawn with
+    a segment: the direction of its first drawn segment (for the slider-crank
+    the crank is drawn along its body x axis, so this is the crank angle)."""
+    rigid = [(n, d) for n, d in frame.items() if d.kind == "rigid" and len(d.lines) >= 3]
+    if not rigid:
+        return None
+    name, d = next(((n, d) for n, d in rigid if n == "crank"), rigid[0])
+    p0, p1 = d.points[d.lines[1]], d.points[d.lines[2]]
+    return name, float(np.degrees(np.arctan2(p1[1] - p0[1], p1[0] - p0[0])) % 360.0)
+
+
 def _nice_at_most(x: float) -> float:
     """Largest of 1, 1.5, 2, 3, 4, 5, 6, 8 x 10^k not above x (x > 0)."""
     e = math.floor(math.log10(x))
@@ -556,7 +568,11 @@ class _Scene:
                         m["lines"].copy_from(self._segments(d, self.radius * 1.5))
                     if "verts" in m:
                         m["verts"].copy_from(self._spheres(d, 2.4 * self.radius))
-            self.time_text[c].SetInput(f"t = {ser.times[j]:.{self.tdigits}f} s")
+            label = f"t = {ser.times[j]:.{self.tdigits}f} s"
+            angle = _drive_angle(self.drawn[c][j])
+            if angle is not None:
+                label += f"   {angle[0]} angle {angle[1]:5.1f} deg"
+            self.time_text[c].SetInput(label)
         self.plotter.render()
         return np.asarray(self.plotter.screenshot(return_img=True))
 
