@@ -36,6 +36,7 @@ import difflib
 import logging
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -202,7 +203,7 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     )
 
     counts = {"res": 0, "jac": 0, "steps": 0, "tsteps": []}
-    stats_pattern = N * N
+    nnz = N * N
     residual = system.make_residual(formulation)
     jacobian = system.make_jacobian(formulation)
 
@@ -224,7 +225,7 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     pattern = None
     if opts["linsolver"] == "sparse" or opts["jacobian"] == "dq":
         pattern = sparsity_pattern(system, formulation)
-        stats_pattern = pattern.nnz
+        nnz = pattern.nnz
     if opts["linsolver"] == "sparse" and opts["jacobian"] == "analytic":
         rows, cols = pattern.indices, np.repeat(np.arange(N), np.diff(pattern.indptr))
         dense = np.empty((N, N))
@@ -240,21 +241,24 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
         ida = _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts)
     build_time = time.perf_counter() - t_build
-    return _integrate(
-        ida,
-        system,
-        model,
-        formulation,
-        t0,
-        t_out,
-        y0,
-        yp0,
-        opts,
-        counts,
-        residual,
-        stats_pattern,
-        build_time,
-    )
+    run = _Run(system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time)
+    return _integrate(ida, run)
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What the integration loop needs from the set-up of ``simulate``."""
+
+    system: System
+    formulation: str
+    t_out: np.ndarray
+    y0: np.ndarray
+    yp0: np.ndarray
+    opts: dict
+    counts: dict
+    residual: object
+    jacobian_nonzeros: int
+    build_time: float
 
 
 def _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts):
@@ -275,21 +279,10 @@ def _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts):
     )
 
 
-def _integrate(
-    ida,
-    system,
-    model,
-    formulation,
-    t0,
-    t_out,
-    y0,
-    yp0,
-    opts,
-    counts,
-    residual,
-    stats_pattern,
-    build_time,
-):
+def _integrate(ida, run: _Run) -> Results:
+    system, formulation, opts, counts = run.system, run.formulation, run.opts, run.counts
+    t_out, y0, residual = run.t_out, run.y0, run.residual
+    model, t0 = system.model, float(t_out[0])
     N = y0.size
     L = system.layout
 
@@ -306,7 +299,7 @@ def _integrate(
         if b.n_elastic
     ]
     wall0 = time.perf_counter()
-    ida.init_step(t0, y0, yp0)
+    ida.init_step(t0, y0, run.yp0)
     for k in range(1, T):
         try:
             r = ida.step(t_out[k])
@@ -338,12 +331,12 @@ def _integrate(
     stats = {
         "jacobian": opts["jacobian"],
         "linsolver": opts["linsolver"],
-        "jacobian_nonzeros": stats_pattern,
+        "jacobian_nonzeros": run.jacobian_nonzeros,
         "steps": counts["steps"],
         "residual_calls": counts["res"],
         "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else ida_jac_evals,
         "wall_time": wall,
-        "build_time": build_time,
+        "build_time": run.build_time,
         "n_states": N,
         "nq": system.nq,
         "nc": system.nc,
