@@ -10,8 +10,13 @@ Initial configuration: crank angle ``crank_angle0`` (default 0: crank along
 +X, all three bodies on the X axis, the rod undeformed), the paper's Fig. 2
 not being in the text.
 
-Default DOF of the attachment and constraint modes: ``2y``, the transverse
-DOF of node 2 where the concentrated load acts. With the rod's simply
+Refined meshes (``elements`` a multiple of 4) keep the scene: the load acts
+at the node at L/4 (node 2 of the paper's mesh) and the probe is the node at
+L/2. DOF names in ``attach_dof``/``constraint_dof`` use the mesh's own node
+numbers.
+
+Default DOF of the attachment and constraint modes: ``"load"``, the
+transverse DOF of the loaded node (``2y`` on the paper's mesh). With the rod's simply
 supported reference conditions and a single static mode, the attachment mode
 of a DOF (unit force, interior unloaded) and its constraint mode (unit
 displacement, interior unloaded) are the same shape scaled, so 1A and 1C span
@@ -50,8 +55,10 @@ PARAMETERS = {
     ),
     "elements": Parameter(4, "-", "number of rod elements"),
     "mass": Parameter("lumped", "-", "rod mass matrix: lumped (paper) or consistent"),
-    "attach_dof": Parameter("2y", "-", "DOF of the attachment modes"),
-    "constraint_dof": Parameter("2y", "-", "DOF of the constraint modes"),
+    "attach_dof": Parameter(
+        "load", "-", "DOF of the attachment modes ('load': y of the loaded node)"
+    ),
+    "constraint_dof": Parameter("load", "-", "DOF of the constraint modes ('load': as attach_dof)"),
     "youngs_modulus": Parameter(2.0e11, "Pa", "Young's modulus of the rod"),
     "crank_angle0": Parameter(0.0, "rad", "initial crank angle (0: crank along +X)"),
     "t_end": Parameter(0.1, "s", "end time (0.1 s = 4 revolutions at 2400 rpm)"),
@@ -81,8 +88,18 @@ def build(**params) -> fd.Model:
         ROD_LENGTH, p["elements"], sec, fd.Material(p["youngs_modulus"], rho), mass=p["mass"]
     )
     n = beam.n_nodes
+    if p["elements"] % 4:
+        raise fd.InputError(
+            f"slider_crank: elements must be a multiple of 4 (the load acts at the node "
+            f"at L/4, the probe at L/2), got {p['elements']}"
+        )
+    load_node = p["elements"] // 4 + 1  # x = L/4: node 2 of the paper's 4-element mesh
+    dof = {"load": f"{load_node}y"}
     modes = fd.mode_set(
-        beam, p["coords"], attach_dofs=[p["attach_dof"]], constraint_dofs=[p["constraint_dof"]]
+        beam,
+        p["coords"],
+        attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
+        constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
     )
     # initial geometry: crank at crank_angle0, rod tip on the X axis
     a0 = p["crank_angle0"]
@@ -111,7 +128,7 @@ def build(**params) -> fd.Model:
         fd.Revolute("B", ("rod", n), ("slider", "cm")),
         fd.Prismatic("slide", ("slider", "cm"), direction=(1.0, 0.0)),
         fd.Driver("drive", "crank", fd.Motion.constant_speed(omega, a0)),
-        fd.PointForce("load", ("rod", 2), (0.0, -3 * ROD_MASS * GRAVITY)),
+        fd.PointForce("load", ("rod", load_node), (0.0, -3 * ROD_MASS * GRAVITY)),
     )
     return model
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 import flexdae as fd
+from flexdae.workprecision import lowpass as _lowpass
 
 from . import slider_crank as sc
 
@@ -39,12 +40,8 @@ STARTUP = 2e-3  # s
 
 
 def lowpass(t, x, cutoff_hz=LOWPASS_HZ):
-    """Zero-phase 4th-order Butterworth low-pass (scipy.signal.filtfilt)."""
-    from scipy.signal import butter, filtfilt
-
-    fs = 1.0 / (t[1] - t[0])
-    b, a = butter(4, min(cutoff_hz / (fs / 2), 0.99))
-    return filtfilt(b, a, x)
+    """Zero-phase 4th-order Butterworth low-pass (``flexdae.workprecision.lowpass``)."""
+    return _lowpass(t, x, cutoff_hz)
 
 
 def amplitude(x) -> float:
@@ -104,7 +101,8 @@ def print_modes(out: Path | None = None, *, elements: int = 4, echo=print) -> di
     echo(f"connecting rod: {elements} elements, L = {beam.length} m, simply supported frame")
     sets = {}
     for s in PAPER_SETS + ("4N",):
-        ms = fd.mode_set(beam, s)
+        dof = [f"{elements // 4 + 1}y"]  # the loaded node, as in the case
+        ms = fd.mode_set(beam, s, attach_dofs=dof, constraint_dofs=dof)
         sets[s] = ms
         hz = ", ".join(f"{f / (2 * np.pi):.1f}" for f in ms.frequencies[:6])
         echo(f"  {s:6s} size {ms.size:3d}  modes {', '.join(ms.labels[:6])}  f [Hz]: {hz}")

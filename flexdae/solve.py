@@ -293,8 +293,9 @@ def _integrate(ida, run: _Run) -> Results:
     ida_jac_evals = 0
     failure = None
     bound = opts["divergence_bound"]
+    # divergence check on the nodal translations (rows x, y of Psi), not rotations
     flex = [
-        (s, b.modes.Psi, b.modes.beam.length)
+        (s, b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2], b.modes.beam.length)
         for b, s in zip(model.bodies, system.sl)
         if b.n_elastic
     ]
