@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bodies import CoordinateKinematics, PointKinematics, rot
+from .bodies import CoordinateKinematics, PointKinematics
 from .errors import InputError, ModelError, check_finite
 
 
@@ -399,5 +399,4 @@ __all__ = [
     "Driver",
     "ResolvedConstraint",
     "reaction_in_frame",
-    "rot",
 ]

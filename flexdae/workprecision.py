@@ -114,6 +114,20 @@ CASE_DEFAULTS: dict[str, dict] = {
 }
 
 _ERROR_KEYS = ("max_abs", "rms_abs", "max_rel", "rms_rel")
+# every error column of a row: against the reference (raw and low-passed), the
+# time-integration error (ti_: against the set's own tightest run) and the
+# discretisation error (disc_: that tight run against the reference)
+_METRIC_KEYS = (
+    "ref_amplitude",
+    *_ERROR_KEYS,
+    "lp_ref_amplitude",
+    *(f"lp_{k}" for k in _ERROR_KEYS),
+    "ti_max_rel",
+    "ti_rms_rel",
+    "ti_lp_max_rel",
+    "disc_max_rel",
+    "disc_lp_max_rel",
+)
 _STAT_KEYS = ("steps", "residual_calls", "jacobian_calls")
 
 
@@ -623,15 +637,7 @@ def _csv_columns(grid_keys) -> list[str]:
         "n_states",
         "drift_position",
         "drift_velocity",
-        "ref_amplitude",
-        *_ERROR_KEYS,
-        "lp_ref_amplitude",
-        *(f"lp_{k}" for k in _ERROR_KEYS),
-        "ti_max_rel",
-        "ti_rms_rel",
-        "ti_lp_max_rel",
-        "disc_max_rel",
-        "disc_lp_max_rel",
+        *_METRIC_KEYS,
         "message",
     ]
 
@@ -1090,17 +1096,7 @@ def _rows(runs, ref: Reference, probes, grid_keys, win, cutoff_hz) -> list[dict]
             if tr is not None:
                 d = _errors(tr["t"], tr["probes"][p], ref.t, ref.probes[p], win, cutoff_hz)
                 row.update(disc_max_rel=d["max_rel"], disc_lp_max_rel=d["lp_max_rel"])
-            for k in (
-                "ref_amplitude",
-                "lp_ref_amplitude",
-                *_ERROR_KEYS,
-                *(f"lp_{k}" for k in _ERROR_KEYS),
-                "ti_max_rel",
-                "ti_rms_rel",
-                "ti_lp_max_rel",
-                "disc_max_rel",
-                "disc_lp_max_rel",
-            ):
+            for k in _METRIC_KEYS:
                 row.setdefault(k, math.nan)
             rows.append(row)
     return rows
