@@ -91,24 +91,18 @@ CASE_DEFAULTS: dict[str, dict] = {
         },
         "reference": {"coords": "4N1C", "elements": 16, "formulation": "ggl"},
         "reference_note": (
-            "modal 4N1C on 16 elements. Its peak mid-span deflection over the first revolution "
-            "(1.77050e-2 m) agrees with Nodal coordinates on the same 16 elements (1.77055e-2 m) "
-            "to 3e-5 relative: the modal truncation is converged. The 16-element lumped-mass "
-            "mesh itself is 3.6e-3 below Nodal on 64 elements (4/8/16/32/64 elements: "
-            "1.68266/1.75234/1.77055/1.77545/1.77684e-2 m, differences falling ~3.7x per "
-            "halving), so deflection errors below ~4e-3 are not resolved by the reference's "
-            "discretisation (measured 2026-12 by the project lead). Modal sets carry no axial "
-            "vibration: raw reaction errors of Nodal runs contain their ~2.7 kHz axial ringing; "
-            "compare the low-passed errors for those"
+            "modal 4N1C on 16 elements (the load at L/4). In the slider-crank study's "
+            "convergence table (flexdae study slider-crank, report.md) 4N1C agrees with Nodal "
+            "coordinates on the same 16 elements to a few 1e-5 in the peak mid-span deflection, "
+            "while the 16-element mesh itself is a few 1e-3 below the mesh-converged value: "
+            "deflection errors below that level are not resolved by this reference. Modal sets "
+            "carry no axial vibration: raw reaction errors of Nodal runs contain their ~2.7 kHz "
+            "axial ringing; compare the low-passed errors for those"
         ),
         "notes": (
-            "slider-crank: the load and the attachment/constraint DOF sit at node 2, i.e. at "
-            "L/elements along the rod, so runs on different meshes are not the same scene in "
-            "that detail",
-            "slider-crank, Nodal runs: at dt_out 1e-4 s the higher axial modes alias into the "
-            "low-pass band (low-passed Nodal-1N1C reaction_x difference 12 % of the amplitude "
-            "at dt_out 1e-4, 0.5 % at 2e-5; measured 2026-12 over the first revolution); use "
-            "--set dt_out=2e-5 when the low-passed Nodal reactions matter",
+            "slider-crank, Nodal runs: at dt_out 1e-4 s the model's higher axial modes alias "
+            "into the low-pass band; use --set dt_out=2e-5 when the low-passed Nodal reactions "
+            "matter",
         ),
     },
 }
