@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bodies import CoordinateKinematics, PointKinematics
-from .errors import InputError, ModelError, check_finite
+from .errors import InputError, MeshError, ModelError, check_finite
 
 
 # ---------------------------------------------------------------------------
@@ -378,8 +378,8 @@ def _body_point(bodies, spec, joint):
     i, body = _body(bodies, spec[0], joint)
     try:
         op = body.point(spec[1])
-    except ModelError as e:
-        raise ModelError(f"joint {joint!r}: {e}") from None
+    except (ModelError, MeshError) as e:  # name the joint, keep the error type
+        raise type(e)(f"joint {joint!r}: {e}") from None
     return i, PointKinematics(op)
 
 

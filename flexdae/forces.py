@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .bodies import PointKinematics, drot, rot
-from .errors import InputError, ModelError, check_finite
+from .errors import InputError, MeshError, ModelError, check_finite
 
 
 class Force:
@@ -126,8 +126,8 @@ class PointForce(Force):
         i, body = bodies[self.at[0]]
         try:
             op = body.point(self.at[1])
-        except ModelError as e:
-            raise ModelError(f"force {self.name!r}: {e}") from None
+        except (ModelError, MeshError) as e:  # name the force, keep the error type
+            raise type(e)(f"force {self.name!r}: {e}") from None
         return _PointForce(self.name, i, PointKinematics(op), self.force, self.frame == "body")
 
 
@@ -207,7 +207,11 @@ class SpringDamper(Force):
             if spec[0] not in bodies:
                 raise ModelError(f"force {self.name!r}: no body {spec[0]!r}")
             i, body = bodies[spec[0]]
-            ends.append((i, PointKinematics(body.point(spec[1])), body))
+            try:
+                op = body.point(spec[1])
+            except (ModelError, MeshError) as e:  # name the force, keep the error type
+                raise type(e)(f"force {self.name!r}: {e}") from None
+            ends.append((i, PointKinematics(op), body))
         return _SpringDamper(self, ends)
 
 
