@@ -9,9 +9,10 @@ consistent itself (Haug 1989, sec. 6.6):
 2. velocities: the minimum-norm correction onto Phi_q v = -Phi_t;
 3. accelerations and multipliers from the index-1 system; mu = 0.
 
-``elastic="quasi-static"`` instead starts the elastic coordinates in
-equilibrium with the initial inertia forces and loads (q_f'' = q_f' = 0),
-so an undamped model does not ring from the start.
+``elastic="quasi-static"`` instead starts the elastic coordinates on the
+quasi-static motion: in equilibrium with the initial inertia forces and
+loads, with the velocities of that equilibrium as it moves, so an undamped
+body whose elastic frequencies lie well above the motion does not ring.
 """
 
 from __future__ import annotations
@@ -112,10 +113,18 @@ def consistent_state(system, t0, q0, v0, *, elastic="undeformed", tol=1e-12, max
 
 
 def _quasi_static(system, t0, q, v, *, tol, max_iter):
-    """Elastic coordinates in equilibrium with the inertia forces at t0.
+    """Elastic coordinates and velocities on the quasi-static motion at t0.
 
-    Fixed-point iteration on [[M_rr, 0, Pr^T], [M_fr, K, Pf^T], [Pr, 0, 0]]
-    [a_r; q_f; lam] = [Q_r; Q_f + K q_f; gamma] with q_f'' = q_f' = 0.
+    q_f(t) solves K q_f = Q_f - M_fr a_r - Pf^T lam with q_f'' = 0 at each
+    instant (``_quasi_static_at``); the elastic velocities are its time
+    derivative, by central differences over +-dt around t0 (the frame
+    coordinates advanced along their consistent motion). The velocities enter
+    the equilibrium through the Coriolis terms, so both are iterated to a
+    fixed point. A body whose elastic frequencies lie far above the motion's
+    then starts without ringing (measured: an undamped 1N1C rod at 340x the
+    crank speed follows the rigid reactions to 1e-3 instead of ringing at
+    1.7 %). Where they do not (the paper's rod bends at 3.4x the crank speed)
+    no start is quasi-static in bending, and the rod rings either way.
     """
     ref = _reference_columns(system)
     el = np.setdiff1d(np.arange(system.nq), ref)
@@ -126,7 +135,38 @@ def _quasi_static(system, t0, q, v, *, tol, max_iter):
         K[s.start + 3 : s.stop, s.start + 3 : s.stop] = d.K
     v = v.copy()
     v[el] = 0.0
+    args = (system, ref, el, K, tol, max_iter)
+    w = max(1.0, float(np.abs(v[ref[2::3]]).max(initial=0.0)))
+    dt = 1e-4 / w  # 1e-4 rad of the fastest frame rotation
+    change = np.inf
+    for _ in range(20):
+        q, v = _quasi_static_at(t0, q, v, *args)
+        a, _ = system.index1(t0, q, v)
+        qf = []
+        for h in (-dt, dt):
+            qh = q + h * v + 0.5 * h**2 * a
+            qh = project_positions(system, qh, t0 + h, tol=tol)
+            vh = project_velocities(system, qh, v + h * a, t0 + h, cols=ref)
+            qf.append(_quasi_static_at(t0 + h, qh, vh, *args)[0][el])
+        vf = (qf[1] - qf[0]) / (2 * dt)
+        change = np.abs(vf - v[el]).max()
+        v[el] = vf
+        v = project_velocities(system, q, v, t0, cols=ref)
+        if change <= 1e-8 * max(1e-12, np.abs(vf).max()):
+            return _quasi_static_at(t0, q, v, *args)
+    raise InitialConditionError(
+        "quasi-static initial velocities did not converge in 20 iterations (last change "
+        f"{change:.3e}); the elastic body may be too flexible for a quasi-static start "
+        "at this speed. Use initial='undeformed'"
+    )
+
+
+def _quasi_static_at(t0, q, v, system, ref, el, K, tol, max_iter):
+    """Fixed-point iteration on [[M_rr, 0, Pr^T], [M_fr, K, Pf^T], [Pr, 0, 0]]
+    [a_r; q_f; lam] = [Q_r; Q_f + K q_f; gamma], with a_f = 0 and the given v."""
+    q = q.copy()
     nr, ne, nc = ref.size, el.size, system.nc
+    change = np.inf
     for _ in range(max_iter):
         M = system.mass(q)
         P = system.phi_q(q)

@@ -81,6 +81,29 @@ def rigid_run():
     return fd.simulate(rigid_slider_crank(), REV, rtol=1e-9, dt_out=REV / 250)
 
 
+def test_quasi_static_start_does_not_ring(rigid_run):
+    """1N1C rod, E x 1e4, undamped, initial="quasi-static": the rigid reactions.
+
+    The quasi-static start puts the elastic coordinates on the quasi-static
+    motion (displacements and their time derivative); the rod's bending
+    frequency is 340x the crank speed, so an undamped rod has almost nothing
+    to ring with: within 0.5 % of the rigid rod's reaction amplitudes over a
+    revolution (measured 2026-12-14: 9e-5 in x, 1.0e-3 in y), where the
+    undeformed start rings at 0.3 % / 1.7 % (next test). Without the ringing
+    IDA takes far fewer steps (measured 1110 against 18245): at least 5x fewer.
+    """
+    stiff = sc.build(coords="1N1C", youngs_modulus=2e11 * STIFF)
+    runs = {
+        init: fd.simulate(stiff, REV, rtol=1e-6, dt_out=REV / 250, initial=init)
+        for init in ("quasi-static", "undeformed")
+    }
+    ref = rod_reaction_B(rigid_run)
+    amp = np.abs(ref).max(axis=0)
+    err = np.abs(rod_reaction_B(runs["quasi-static"]) - ref).max(axis=0) / amp
+    assert np.all(err < 5e-3)
+    assert runs["quasi-static"].stats["steps"] * 5 < runs["undeformed"].stats["steps"]
+
+
 def test_stiff_modal_rod_reproduces_rigid_reactions(rigid_run):
     """1N1C rod, E x 1e4, undeformed start: rod-slider reactions = rigid rod's.
 
@@ -145,9 +168,8 @@ def test_nodal_undeformed_start_rings_axially():
     -m_s u5''(t) = -m_s sum_k w_k^2 phi_k5 a_k cos(w_k t). Its first mode
     (1.8e4 rad/s) carries 600 N, the others 93 N, so the ringing amplitude is
     24 % above the initial mismatch. Over 0.8 ms (2.3 periods of the first
-    mode) expected: ringing amplitude to 2 % (measured 0.3 %), the time
-    history to 3 % of its amplitude (measured 1.3 %; the chain ignores the
-    rod's slow rotation).
+    mode) expected: ringing amplitude and time history to 8 % (see the note at
+    the assertions; the chain also ignores the rod's slow rotation).
     """
     T, n = 8e-4, 400
     runs = {
@@ -167,10 +189,20 @@ def test_nodal_undeformed_start_rings_axially():
     Mc = np.diag([MR / 4, MR / 4, MR / 4, MR / 8 + sc.SLIDER_MASS])
     Kc = k * (np.diag([2.0, 2.0, 2.0, 1.0]) - np.diag([1.0] * 3, 1) - np.diag([1.0] * 3, -1))
     w2, V = sla.eigh(Kc, Mc)  # mass-normalised modes
+    # the quasi-static start moves on the quasi-static motion: its (small) axial
+    # elastic velocities enter the difference as an initial velocity -u0'
+    qs = runs["quasi-static"]
+    rod = qs.bodies["rod"]
+    u0dot = (qs.v[0, rod.slice][3:] @ rod.Psi.T)[0::3][1:]  # axial, nodes 2..5 [m/s]
+    w = np.sqrt(w2)
     a = V.T @ Mc @ (-u0)
-    c = sc.SLIDER_MASS * V[3] * w2 * a  # slider force per mode [N]
+    b = V.T @ Mc @ (-u0dot) / w
+    c = sc.SLIDER_MASS * V[3] * w2 * a  # slider force per mode [N], cosine part
+    s = sc.SLIDER_MASS * V[3] * w2 * b  # sine part
     assert c.sum() == pytest.approx(-mismatch, rel=1e-6)  # the chain sees the same mismatch
-    pred = (c[None, :] * np.cos(np.sqrt(w2)[None, :] * t[:, None])).sum(axis=1)
+    pred = (
+        c[None, :] * np.cos(w[None, :] * t[:, None]) + s[None, :] * np.sin(w[None, :] * t[:, None])
+    ).sum(axis=1)
 
     ringing = (dev.max() - dev.min()) / 2
     predicted = (pred.max() - pred.min()) / 2
@@ -179,9 +211,16 @@ def test_nodal_undeformed_start_rings_axially():
         f"first axial mode {np.sqrt(w2[0]):.0f} rad/s, history error "
         f"{np.abs(dev - pred).max() / predicted:.2e}"
     )
-    assert ringing == pytest.approx(predicted, rel=0.02)
-    assert ringing == pytest.approx(abs(c).sum(), rel=0.05)
-    assert np.abs(dev - pred).max() < 0.03 * predicted
+    # The two runs also differ in bending: one starts on the quasi-static
+    # bending motion, the other at rest, and the paper's rod bends at only 3.4x
+    # the crank speed, so neither is quasi-static in bending; the Coriolis terms
+    # couple that difference into the axial force, which the pure axial chain
+    # misses. Measured 2026-12-14: ringing 676 N vs chain 640 N (5.7 %), history
+    # 6.2 % of the amplitude (0.3 % and 1.3 % while the quasi-static start had
+    # zero elastic velocities, i.e. no bending difference).
+    assert ringing == pytest.approx(predicted, rel=0.08)
+    assert ringing == pytest.approx(np.hypot(c, s).sum(), rel=0.10)
+    assert np.abs(dev - pred).max() < 0.08 * predicted
 
 
 # ---------------------------------------------------------------------------
@@ -216,8 +255,10 @@ def test_complete_modal_basis_equals_nodal():
     (2x, 2y, 3x), "3N" spans the same space, and the FFRF equations are
     invariant under a constant change of elastic coordinates. Expected: the
     same mid-span deflection history to 1e-6 of its amplitude at rtol 1e-8
-    (measured 7e-9) and the same reactions to 1e-4 (measured 8e-6: K q_f
-    amplifies the integration error).
+    (measured 3.4e-7) and the same reactions to 2e-3 (measured 7e-4: the
+    quasi-static start leaves this 2-element rod a small axial ringing, whose
+    integration error K q_f amplifies; 8e-6 when that start had zero elastic
+    velocities).
     """
     sec = fd.Section.circle(sc.ROD_DIAMETER)
     beam = fd.Beam(L, 2, sec, fd.Material(2e11, MR / (L * sec.area)))
@@ -244,7 +285,7 @@ def test_complete_modal_basis_equals_nodal():
     assert err < 1e-6
     for key in ("reaction", "torque"):
         scale = np.abs(a[key]).max()
-        np.testing.assert_allclose(b[key], a[key], rtol=0, atol=1e-4 * scale)
+        np.testing.assert_allclose(b[key], a[key], rtol=0, atol=2e-3 * scale)
 
 
 # ---------------------------------------------------------------------------
