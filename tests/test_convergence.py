@@ -4,11 +4,11 @@ Nodal coordinates under mesh refinement, and modal sets with more normal
 modes on a 16-element rod, converge to one answer: the peak mid-span local
 deflection over the first 10 ms (quasi-static start, rtol 1e-7), with the load
 at the node at L/4 on every mesh. Measured on 2026-12-14 [m]: Nodal 4/8/16
-elements 1.68266e-2 / 1.75001e-2 / 1.76690e-2 (differences 6.7e-4 then
-1.7e-4: ratio 0.25, about h^2); 1N/2N/4N on 16 elements 1.77012e-2 /
-1.77012e-2 / 1.76671e-2 (4N within 0.011 % of Nodal 16). The test asserts
-the trend, not these digits: successive differences shrink (ratio < 0.7),
-and 4N is closer to the 16-element Nodal value than 1N and within 0.5 %.
+elements 1.38083e-2 / 1.43587e-2 / 1.44967e-2 (differences 5.5e-4 then
+1.4e-4: ratio 0.25, about h^2); 1N/2N/4N on 16 elements 1.45322e-2 /
+1.45322e-2 / 1.44934e-2 (4N within 0.023 % of Nodal 16). The test asserts the trend, not these
+digits: successive differences shrink (ratio < 0.7), and 4N is closer to the
+16-element Nodal value than 1N and within 0.5 %.
 """
 
 import pytest
