@@ -75,6 +75,9 @@ def cmd_animate(args):
         multi_samples=args.multi_samples,
     )
     if out.suffix.lower() == ".png":
+        # --frame counts output times of the source unless --every is given; the
+        # animation's default frame budget must not re-number them
+        common["every"] = args.every or 1
         render_frame(args.source, args.frame or 0, out, **common)
     else:
         if args.frame is not None and args.frame != 0:

@@ -427,7 +427,7 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
             energy[key][k0:k1] = o[key]
     bodies = {}
     for b, s in zip(system.model.bodies, system.sl):
-        if b.n_elastic or hasattr(b, "modes"):
+        if hasattr(b, "modes"):  # flexible (possibly with zero modes in view)
             bodies[b.name] = BodyInfo(
                 b.name, s, "flexible", b.modes.Psi, b.modes.beam.x, b.modes.labels
             )
