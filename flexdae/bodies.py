@@ -82,6 +82,7 @@ class Body:
     inv: Invariants
     K: np.ndarray
     D: np.ndarray
+    stiffening = None  # nonlinear elastic force beyond K q_f (FlexibleBody option)
 
     @property
     def n_elastic(self) -> int:
@@ -206,6 +207,11 @@ class FlexibleBody(Body):
         set the frame's x axis runs from node 1 to node n.
     damping : Damping or None
         Default none, as the paper.
+    geometric_stiffening : bool
+        Add the second-order (von Karman) axial strain u' + v'^2/2 to the
+        elastic energy, projected on the body's basis (``stiffening.VonKarman``),
+        so that axial force and bending stiffness couple. Default False: the
+        linear elastic energy of the paper.
     position, angle, velocity, angular_velocity
         Initial frame pose and velocity.
     """
@@ -216,6 +222,7 @@ class FlexibleBody(Body):
         modes: ModeSet,
         *,
         damping: Damping | None = None,
+        geometric_stiffening: bool = False,
         position=(0.0, 0.0),
         angle: float = 0.0,
         velocity=(0.0, 0.0),
@@ -231,6 +238,16 @@ class FlexibleBody(Body):
         self.K = modes.K
         self.damping = damping
         self.D = damping.matrix(modes.K, modes.M) if damping else np.zeros_like(modes.K)
+        if not isinstance(geometric_stiffening, (bool, np.bool_)):
+            raise InputError(
+                f"FlexibleBody {name!r}: geometric_stiffening must be True or False, "
+                f"got {geometric_stiffening!r}"
+            )
+        self.stiffening = None
+        if geometric_stiffening:
+            from .stiffening import VonKarman
+
+            self.stiffening = VonKarman(modes)
         self._init_pose(position, angle, velocity, angular_velocity)
 
     @property
@@ -274,6 +291,7 @@ class BodyDynamics:
         self.c0, self.J0, self.C = inv.c0, inv.J0, inv.C
         self.c_sq, self.b0, self.G, self.Mff = inv.c_sq, inv.b0, inv.G, inv.M_ff
         self.K, self.D = body.K, body.D
+        self.stiff = body.stiffening
         self.n = 3 + self.K.shape[0]
         self.f = slice(3, self.n)
 
@@ -307,6 +325,8 @@ class BodyDynamics:
         Q[:2] = A @ sbar * w**2 - 2 * w * (B @ Cvf)
         Q[2] = -2 * w * (csq @ vf)
         Q[3:] = w**2 * csq - 2 * w * (self.G @ vf) - self.K @ qf - self.D @ vf
+        if self.stiff is not None:
+            Q[3:] -= self.stiff.force(qf)
         return Q
 
     def jacobians(self, x, v, a):
@@ -333,6 +353,8 @@ class BodyDynamics:
         Jx[:2, 3:] -= AC * w**2
         Jx[2, 3:] -= -2 * w * (self.Mff @ vf)
         Jx[3:, 3:] -= w**2 * self.Mff - self.K
+        if self.stiff is not None:
+            Jx[3:, 3:] += self.stiff.tangent(qf)
         # -dQ/dv
         Jv[:2, 2] = -(2 * w * (A @ sbar) - 2 * (B @ Cvf))
         Jv[:2, 3:] = 2 * w * BC
@@ -379,6 +401,8 @@ class BodyDynamics:
         Q[:, 3:] = (
             (w**2)[:, None] * csq - 2 * w[:, None] * (vf @ self.G.T) - qf @ self.K.T - vf @ self.D.T
         )
+        if self.stiff is not None:
+            Q[:, 3:] -= self.stiff.force_many(qf)
         return Q
 
     def kinetic_energy(self, x, v) -> float:
@@ -386,7 +410,15 @@ class BodyDynamics:
 
     def strain_energy(self, x) -> float:
         qf = x[3:]
-        return 0.5 * qf @ self.K @ qf
+        extra = self.stiff.energy(qf) if self.stiff is not None else 0.0
+        return 0.5 * qf @ self.K @ qf + extra
+
+    def strain_energy_many(self, X) -> np.ndarray:
+        qf = X[:, 3:]
+        U = 0.5 * np.einsum("ti,ij,tj->t", qf, self.K, qf)
+        if self.stiff is not None:
+            U = U + self.stiff.energy_many(qf)
+        return U
 
 
 # ---------------------------------------------------------------------------

@@ -21,9 +21,16 @@ from __future__ import annotations
 import numpy as np
 
 from .bodies import BodyDynamics
+from .errors import InputError
 from .model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
+# Implementations of the same residual and Jacobian (tests hold them equal to 1e-12):
+#   "reference": this module's body-by-body methods (clear, slow: ~0.6 ms per call)
+#   "numpy": kernel.Kernel, whole-model vectorized products
+#   "numba": the residual compiled by _numba (optional extra), Jacobian from Kernel
+#   "auto": numba when it imports, else numpy
+BACKENDS = ("auto", "numba", "numpy", "reference")
 
 
 class System:
@@ -39,6 +46,41 @@ class System:
         self.cl = [self.layout.joints[c.name] for c in model.constraints]
         self.forces = [f.resolve(index) for f in model.forces]
         self.nq, self.nc = self.layout.nq, self.layout.nc
+        self._kernel = None
+        self.backend_used: dict = {}
+
+    @property
+    def kernel(self):
+        """The vectorized form of these equations (``kernel.Kernel``), built on first use."""
+        if self._kernel is None:
+            from .kernel import Kernel
+
+            self._kernel = Kernel(self)
+        return self._kernel
+
+    def residual_function(self, formulation: str, backend: str = "auto"):
+        """``res(t, y, yp, out)`` from the chosen implementation (see BACKENDS)."""
+        if backend not in BACKENDS:
+            raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if backend in ("auto", "numba"):
+            from . import _numba
+
+            if _numba.AVAILABLE:
+                self.backend_used[formulation] = "numba"
+                return _numba.make_residual(self.kernel, formulation)
+            if backend == "numba":
+                raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
+            backend = "numpy"
+        self.backend_used[formulation] = backend
+        if backend == "numpy":
+            return self.kernel.make_residual(formulation)
+        return self.make_residual(formulation)
+
+    def jacobian_function(self, formulation: str, backend: str = "auto"):
+        """Dense ``jac(t, y, yp, res, cj, JJ)`` of the chosen implementation."""
+        if backend == "reference":
+            return self.make_jacobian(formulation)
+        return self.kernel.make_jacobian(formulation)
 
     # -- helpers --------------------------------------------------------------
     def split(self, q):
@@ -268,8 +310,7 @@ class System:
         PV = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
         strain = np.zeros(T)
         for d, s in zip(self.dyn, self.sl):
-            qf = Q[:, s][:, 3:]
-            strain += 0.5 * np.einsum("ti,ij,tj->t", qf, d.K, qf)
+            strain += d.strain_energy_many(Q[:, s])
         pot = np.zeros(T)
         for f in self.forces:
             if hasattr(f, "potential"):

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dae import FORMULATIONS, System
+from .dae import BACKENDS, FORMULATIONS, System
 from .errors import InputError, SolverError
 from .initial import consistent_state
 from .model import Model
@@ -66,6 +66,7 @@ _OPTIONS = {
     "max_order": 5,
     "linsolver": "dense",
     "jacobian": "analytic",
+    "backend": "auto",
     "divergence_bound": 1.0,
     "progress": None,
 }
@@ -90,6 +91,8 @@ def _check_options(options):
         raise InputError(
             f"simulate: linsolver must be one of {LINSOLVERS}, got {opts['linsolver']!r}"
         )
+    if opts["backend"] not in BACKENDS:
+        raise InputError(f"simulate: backend must be one of {BACKENDS}, got {opts['backend']!r}")
     if opts["jacobian"] not in JACOBIANS:
         raise InputError(f"simulate: jacobian must be one of {JACOBIANS}, got {opts['jacobian']!r}")
     return opts
@@ -202,26 +205,27 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         else tolerances(system, q, v, opts["rtol"], formulation)
     )
 
-    counts = {"res": 0, "jac": 0, "steps": 0, "tsteps": []}
+    counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
-    residual = system.make_residual(formulation)
-    jacobian = system.make_jacobian(formulation)
+    residual = system.residual_function(formulation, opts["backend"])
+    jacobian = system.jacobian_function(formulation, opts["backend"])
 
     def res(t, y, yp, out):
+        # IDA calls the residual at t_n + h in every Newton iteration of a step
+        # attempt and never elsewhere (the Jacobian is analytic, outputs are
+        # interpolated): a new t is a new attempt. sksundae exposes no nst.
         counts["res"] += 1
+        if t != counts["t_last"]:
+            counts["steps"] += 1
+            if t > counts["t_last"]:  # not a retry after a rejected attempt
+                counts["h_last"] = t - counts["t_last"]
+            counts["t_last"] = t
         residual(t, y, yp, out)
 
     def jac(t, y, yp, r, cj, JJ):
         counts["jac"] += 1
         jacobian(t, y, yp, r, cj, JJ)
 
-    def step_counter(t, y, yp, ev):
-        # IDA evaluates the root function once per internal step and once per
-        # output; flexdae counts steps from it (sksundae exposes no nst).
-        counts["tsteps"].append(t)
-        ev[0] = 1.0
-
-    step_counter.terminal = [False]
     pattern = None
     if opts["linsolver"] == "sparse" or opts["jacobian"] == "dq":
         pattern = sparsity_pattern(system, formulation)
@@ -239,7 +243,10 @@ def simulate(model: Model, t_end: float, **options) -> Results:
         # sksundae warns that its DQ routine yields to jacfn when both a
         # sparsity pattern (for the sparse solver) and jacfn are given: intended.
         warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
-        ida = _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts)
+        ida = _make_ida(sun, res, jac, pattern, atol, system, N, opts)
+    # one call before the clock starts: compiles the numba residual on first use
+    # (cached on disk afterwards) and raises model errors before any integration
+    residual(t0, y0, yp0, np.empty(N))
     build_time = time.perf_counter() - t_build
     run = _Run(system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time)
     return _integrate(ida, run)
@@ -261,7 +268,7 @@ class _Run:
     build_time: float
 
 
-def _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts):
+def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
     return sun.ida.IDA(
         res,
         jacfn=jac if opts["jacobian"] == "analytic" else None,
@@ -273,8 +280,6 @@ def _make_ida(sun, res, jac, pattern, atol, step_counter, system, N, opts):
         first_step=opts["first_step"],
         max_step=opts["max_step"],
         max_order=opts["max_order"],
-        eventsfn=step_counter,
-        num_events=1,
         algebraic_idx=list(range(2 * system.nq, N)),
     )
 
@@ -327,7 +332,6 @@ def _integrate(ida, run: _Run) -> Results:
         if opts["progress"] is not None:
             opts["progress"](t_out[k])
     wall = time.perf_counter() - wall0
-    counts["steps"] = max(0, len(counts["tsteps"]) - (k_done - 1))
 
     stats = {
         "jacobian": opts["jacobian"],
@@ -341,7 +345,8 @@ def _integrate(ida, run: _Run) -> Results:
         "n_states": N,
         "nq": system.nq,
         "nc": system.nc,
-        "last_step": _last_step(counts["tsteps"], t_out[:k_done]),
+        "last_step": float(counts["h_last"]),
+        "backend": system.backend_used.get(formulation, opts["backend"]),
     }
     t_post = time.perf_counter()
     results = _postprocess(system, formulation, t_out[:k_done], Y[:k_done], stats, opts)
@@ -395,16 +400,6 @@ def sparsity_pattern(system: System, formulation: str):
         nz |= J != 0
     nz |= np.eye(N, dtype=bool)
     return sp.csc_matrix(nz.astype(float))
-
-
-def _last_step(tsteps, t_outs):
-    if len(tsteps) < 2:
-        return float("nan")
-    outs = set(np.round(t_outs, 15))
-    ends = [t for t in tsteps if round(t, 15) not in outs]
-    if len(ends) >= 2:
-        return float(ends[-1] - ends[-2])
-    return float(tsteps[-1] - tsteps[-2])
 
 
 _CHUNK = 2000  # output times per batched post-processing call

@@ -114,12 +114,15 @@ def test_stiff_modal_rod_reproduces_rigid_reactions(rigid_run):
     gets modal damping zeta = 0.05 (decay time 1/(zeta w1) = 0.2 ms), which
     changes the quasi-static response by ~2 zeta w/w1 ~ 3e-4 of the elastic
     part only. Expected: within 0.5 % of the amplitudes over the whole
-    revolution (measured 0.42 %, at t = 0.1 ms, the start-up transient) and
-    within 0.05 % once the transient has decayed, t >= 5 ms (measured 3e-5 in
-    x, 1.9e-4 in y).
+    revolution (measured 0.42-0.46 %, at t = 0.1 ms, the start-up transient) and
+    within 0.05 % once the transient has decayed, t >= 5 ms (measured at
+    rtol 1e-7: 4e-6 to 9e-6 in x, 3e-5 to 5e-5 in y for rtol 0.9..1.1e-7 and
+    every backend). At rtol 1e-6 this stiff, damped rod is at the edge of
+    IDA's Newton convergence: step counts 500 to 3800 and late errors 1e-4 to
+    8e-4 for rtol 0.9..1.1e-6, depending on round-off; hence rtol 1e-7 here.
     """
     model = with_rod_damping(sc.build(coords="1N1C", youngs_modulus=2e11 * STIFF), 0.05)
-    res = fd.simulate(model, REV, rtol=1e-6, dt_out=REV / 250, initial="undeformed")
+    res = fd.simulate(model, REV, rtol=1e-7, dt_out=REV / 250, initial="undeformed")
     ref = rod_reaction_B(rigid_run)
     got = rod_reaction_B(res)
     amp = np.abs(ref).max(axis=0)

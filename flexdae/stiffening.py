@@ -1,0 +1,305 @@
+"""Geometric stiffening: the second-order (von Karman) axial strain of a beam.
+
+An option of the body stage (``FlexibleBody(..., geometric_stiffening=True)``):
+the elastic energy of every Euler-Bernoulli element becomes
+
+    U_e = int_0^Le [ EA/2 (u' + v'^2/2)^2 + EI/2 v''^2 ] dx
+
+(von Karman's moderate-rotation strain, e.g. Crisfield, *Non-linear Finite
+Element Analysis of Solids and Structures*, vol. 1, 1991, sec. 3.2; Reddy,
+*An Introduction to Nonlinear Finite Element Analysis*, 2004, sec. 5.2), with
+u linear and v the cubic Hermite interpolant of the element's DOFs
+(u1, v1, r1, u2, v2, r2) in the body frame, the shape functions of
+``fe.shape_functions``. Its quadratic part is the linear 0.5 d^T K_e d the
+rest of flexdae already carries; this module adds the remainder
+
+    U_nl = int EA/2 (u' v'^2 + v'^4/4) dx
+
+evaluated on the body's reduced basis, d = Psi q_f, so that an axial force
+N = EA (u' + v'^2/2) stiffens (tension) or softens (compression) bending and
+bending shortens the beam axially. The integrand is a polynomial of degree 8
+in x; a 5-point Gauss rule per element integrates it exactly.
+
+With a = u' and b = v' at the Gauss points (a = Du q, b = Dv q, the maps Du,
+Dv, shape (n_elements * 5, m), built once) and the weights w [m]:
+
+    U_nl   = sum w EA (a b^2/2 + b^4/8)
+    f      = dU_nl/dq = Du^T (w EA b^2/2) + Dv^T (w N b),      N = EA (a + b^2/2)
+    K_nl   = df/dq    = Du^T diag(w EA b) Dv + Dv^T diag(w EA b) Du
+                        + Dv^T diag(w (EA b^2 + N)) Dv
+
+the last two the internal force beyond K q_f and its (symmetric) tangent; at
+a state with v = 0 the tangent is the classical geometric stiffness
+Dv^T diag(w N) Dv (Przemieniecki 1968, sec. 15.2).
+
+What the projection keeps and what it neglects
+----------------------------------------------
+- It is a Ritz approximation on the body's basis: the nonlinear energy is
+  evaluated only on shapes d = Psi q_f. For the lumped-mass ``"Nodal"`` set
+  the massless rotations are not coordinates but follow the translations
+  through the *linear* static condensation (``fe.condensation_basis``), so
+  the nonlinear energy is evaluated on that linear condensation (the
+  rotations are not re-condensed with the geometric stiffness): a Ritz
+  approximation, an upper bound on buckling loads, that converges with the
+  mesh (the condensed interpolant is the cubic spline through the nodal
+  deflections). The consistent-mass ``"Nodal"`` set keeps the rotations
+  as coordinates and is the plain finite-element model.
+- Axial strain lives only in axial shapes. A modal basis without any axial
+  shape (``"1N"``, ``"1N1C"`` with the default ``2y`` DOF, ...) has u' = 0:
+  an axial load on the body never reaches the elastic coordinates, so there
+  is no stiffening by it. Include axial shapes: a constraint or attachment
+  mode at the free end's axial DOF (``"1N1C(5x)"``, ``"1N2C(2y,5x)"``,
+  ``"1N1A(5x)"`` on 4 elements; node n x is free in both the simply
+  supported and the cantilever reference), or normal modes up to the first
+  axial one (the 6th of the paper's rod on 8 or more elements, simply
+  supported; the 7th as a cantilever). Those static modes are the uniform
+  stretch u = x / L: u', hence N up to v'^2/2, is constant along the body;
+  it carries an end load exactly but not a distributed axial load (the
+  centrifugal one). The first axial normal mode alone carries an end load
+  with the quarter-wave strain cos(pi x / 2L): 112 / (15 pi^2) = 76 % of
+  the stiffening of the first bending mode.
+- Spurious membrane energy (membrane locking). The exact energy of a bent
+  beam whose end is free axially has no membrane part: u' = -v'^2/2, N = 0.
+  A basis that cannot follow -v'^2/2 keeps EA/2 int (u' + v'^2/2)^2 > 0, a
+  quartic hardening of large deflections. For v = a sin(pi x/L) it is, as a
+  multiple of the bending energy EI a^2 (pi/L)^4 L / 4 and with
+  c = a^2 / (16 r^2), r^2 = I/A (the radius of gyration):
+  3 c without axial shapes; c with one uniform-stretch mode (the variance of
+  v'^2/2 stays); (pi/n)^2 c / 3 with the ``"Nodal"`` set of n elements (u'
+  is constant and v'^2 quartic in each element, so N = 0 holds in each
+  element's mean only). For the paper's rod (r = 1.59 mm) at its 2.9 cm
+  mid-span deflection c = 21: the spurious energy is 63, 21 and, with 4, 16,
+  64 Nodal elements, about 3.9, 0.27, 0.017 times the bending energy. Large
+  deflections therefore need bases with foreshortening shapes (axial shapes
+  u_ij = -1/2 int_0^x phi_i' phi_j' of the kept bending modes, or fine
+  Nodal meshes).
+- Shear deformation, rotary inertia, the change of the cross-section, the
+  u'^2/2 term of the Green-Lagrange strain and rotations of the
+  cross-section of order one are neglected (von Karman order): the frame of
+  reference carries the large rotation, the elastic slopes stay moderate
+  (|v'| << 1).
+
+Storage: for a basis of more than ``SPARSE_MIN_SIZE`` coordinates whose Du or
+Dv is sparse (``"Nodal"`` sets: Psi is banded up to the exponentially
+decaying tails of the condensed rotations, which are dropped below
+``DROP_TOL`` of each row's largest entry, i.e. at round-off level), that map
+is a ``scipy.sparse`` CSR matrix and the cost of ``force`` grows linearly
+with the number of elements. ``tangent`` always returns a dense (m, m) array;
+its products use the sparse Dv only when that is sparser than
+``GRAM_MAX_DENSITY`` (sparse-sparse products lose to dense BLAS before).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import InputError
+from .modes import ModeSet
+
+log = logging.getLogger(__name__)
+
+# 5-point Gauss-Legendre rule on [0, 1]: exact to degree 9, the nonlinear
+# energy integrand (u' v'^2 + v'^4 / 4, u' constant, v' quadratic) has degree 8.
+_GX, _GW = np.polynomial.legendre.leggauss(5)
+GAUSS_XI = 0.5 * (_GX + 1.0)
+GAUSS_W = 0.5 * _GW
+
+SPARSE_MIN_SIZE = 64  # bases with more coordinates may store Du, Dv sparse
+SPARSE_MAX_DENSITY = 0.3  # ... if at most this fraction of entries is non-zero
+GRAM_MAX_DENSITY = 0.12  # ... and use sparse products in tangent below this one
+DROP_TOL = 1e-15  # entries below this fraction of their row's maximum are zero
+AXIAL_TOL = 1e-10  # no axial shape if max |u'| <= this fraction of max |u'|, |v'|
+
+
+def slope_matrices(xi: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """d/dx of the element shape functions at xi = x / L in [0, 1].
+
+    Parameters
+    ----------
+    xi : ndarray, shape (g,)
+    L : float
+        Element length [m].
+
+    Returns
+    -------
+    bu, bv : ndarray, shape (g, 6)
+        u' and v' [-] per unit element DOF (u1 v1 r1 u2 v2 r2): the
+        derivatives of rows 0 and 1 of ``fe.shape_functions``.
+    """
+    xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    bu = np.zeros((xi.size, 6))
+    bu[:, 0] = -1.0 / L
+    bu[:, 3] = 1.0 / L
+    bv = np.zeros((xi.size, 6))
+    bv[:, 1] = (-6 * xi + 6 * xi**2) / L
+    bv[:, 2] = 1 - 4 * xi + 3 * xi**2
+    bv[:, 4] = (6 * xi - 6 * xi**2) / L
+    bv[:, 5] = -2 * xi + 3 * xi**2
+    return bu, bv
+
+
+def _assemble_points(beam, b: np.ndarray) -> sp.csr_matrix:
+    """The element operator b (g, 6) at every element: shape (elements * g, ndof).
+
+    Row e * g + j is Gauss point j of element e, acting on that
+    element's DOFs (``Beam.element_dofs``).
+    """
+    g = b.shape[0]
+    cols = np.repeat(beam.element_dofs(), g, axis=0)  # (elements * g, 6)
+    rows = np.repeat(np.arange(cols.shape[0]), 6)
+    vals = np.tile(b, (beam.elements, 1)).ravel()
+    return sp.csr_matrix((vals, (rows, cols.ravel())), shape=(cols.shape[0], beam.ndof))
+
+
+def _store(D: np.ndarray, m: int) -> tuple:
+    """D for the products of ``force`` and of ``tangent`` (see the module docstring).
+
+    Returns (D, D^T) for ``force`` and D for the weighted Gram products of
+    ``tangent``, each dense or CSR. Sparse storage needs m > SPARSE_MIN_SIZE;
+    ``force`` (matrix-vector products) gains from it below SPARSE_MAX_DENSITY,
+    ``tangent`` (sparse-sparse products, whose result is nearly dense) only
+    below GRAM_MAX_DENSITY (measured on "Nodal" sets of 64 to 256 elements:
+    dense BLAS wins at density 0.19, sparse at 0.10).
+    """
+    if m <= SPARSE_MIN_SIZE:
+        return D, D.T, D
+    rowmax = np.abs(D).max(axis=1, keepdims=True)
+    kept = np.abs(D) > DROP_TOL * rowmax
+    density = np.count_nonzero(kept) / max(D.size, 1)
+    if density > SPARSE_MAX_DENSITY:
+        return D, D.T, D
+    S = sp.csr_matrix(np.where(kept, D, 0.0))
+    return S, S.T.tocsr(), (S if density <= GRAM_MAX_DENSITY else S.toarray())
+
+
+def _weighted_gram(AT, c: np.ndarray, B) -> np.ndarray:
+    """A^T diag(c) B as a dense array, for AT = A^T and B dense or CSR."""
+    if sp.issparse(B):
+        out = AT @ B.multiply(c[:, None]).tocsr()
+    else:
+        out = AT @ (c[:, None] * B)
+    return out.toarray() if sp.issparse(out) else np.asarray(out)
+
+
+class VonKarman:
+    """Von Karman (second-order axial strain) energy of a body on its basis.
+
+    Parameters
+    ----------
+    modes : ModeSet
+        The body's reduced basis; ``modes.Psi`` maps its m elastic
+        coordinates to the full nodal DOF vector (3 per node: x, y, r).
+
+    Attributes
+    ----------
+    Du, Dv : ndarray or scipy.sparse.csr_matrix, shape (n_elements * 5, m)
+        u' and v' [-] at each Gauss point per unit elastic coordinate,
+        element by element (row 5 e + g: element e, Gauss point g).
+    weight : ndarray, shape (n_elements * 5,)
+        Gauss weights times the element length [m].
+    EA : float
+        Axial stiffness [N].
+    has_axial : bool
+        Whether the basis carries any axial strain (False: see the module
+        docstring, no stiffening by axial loads).
+    size : int
+        m, the number of elastic coordinates.
+    name : str
+        The mode set's name.
+
+    Raises
+    ------
+    InputError
+        If ``modes`` is not a ``ModeSet``.
+    """
+
+    def __init__(self, modes: ModeSet):
+        if not isinstance(modes, ModeSet):
+            raise InputError(
+                f"VonKarman: modes must be a flexdae.modes.ModeSet (e.g. "
+                f"mode_set(beam, '1N1C(5x)')), got {type(modes).__name__} {modes!r:.60}"
+            )
+        beam = modes.beam
+        Le = beam.element_length
+        m = modes.size
+        bu, bv = slope_matrices(GAUSS_XI, Le)  # (5, 6)
+        Du = np.asarray(_assemble_points(beam, bu) @ modes.Psi)
+        Dv = np.asarray(_assemble_points(beam, bv) @ modes.Psi)
+        self.EA = beam.material.youngs_modulus * beam.section.area
+        self.weight = np.tile(GAUSS_W * Le, beam.elements)
+        # normal modes of the condensed model carry round-off axial rows (1e-17)
+        scale = max(np.abs(Du).max(initial=0.0), np.abs(Dv).max(initial=0.0))
+        self.has_axial = bool(np.abs(Du).max(initial=0.0) > AXIAL_TOL * scale)
+        self.Du, self._DuT, _ = _store(Du, m)
+        self.Dv, self._DvT, self._Dv_gram = _store(Dv, m)
+        G = self._Dv_gram
+        self._Dv_gramT = G.T.tocsr() if sp.issparse(G) else G.T
+        self._wEA = self.weight * self.EA
+        self.size = m
+        self.name = modes.name
+        if not self.has_axial:
+            log.warning(
+                "VonKarman on mode set %r: no shape with axial strain, so axial loads "
+                "do not stiffen it and v'^2/2 hardens large deflections; add an axial "
+                "static mode, e.g. '1N1C(%dx)'",
+                modes.name,
+                beam.n_nodes,
+            )
+
+    def __repr__(self):
+        kind = "sparse" if sp.issparse(self.Dv) else "dense"
+        return f"VonKarman({self.name!r}, m={self.size}, points={self.weight.size}, {kind})"
+
+    # -- one state -----------------------------------------------------------
+    def slopes(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """u' and v' [-] at the Gauss points, each shape (n_elements * 5,)."""
+        return self.Du @ qf, self.Dv @ qf
+
+    def axial_force(self, qf: np.ndarray) -> np.ndarray:
+        """N = EA (u' + v'^2/2) [N] at the Gauss points, shape (n_elements * 5,)."""
+        a, b = self.slopes(qf)
+        return self.EA * (a + 0.5 * b * b)
+
+    def energy(self, qf: np.ndarray) -> float:
+        """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' v'^2/2 + v'^4/8)."""
+        a, b = self.slopes(qf)
+        b2 = b * b
+        return float(self._wEA @ (b2 * (0.5 * a + 0.125 * b2)))
+
+    def force(self, qf: np.ndarray) -> np.ndarray:
+        """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
+        a, b = self.slopes(qf)
+        wb = self._wEA * b
+        return self._DuT @ (0.5 * wb * b) + self._DvT @ (wb * (a + 0.5 * b * b))
+
+    def tangent(self, qf: np.ndarray) -> np.ndarray:
+        """d force / d qf, shape (m, m), symmetric (dense)."""
+        a, b = self.slopes(qf)
+        wb = self._wEA * b
+        C = _weighted_gram(self._DuT, wb, self._Dv_gram)
+        Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + 1.5 * b * b), self._Dv_gram)
+        Kt += C
+        Kt += C.T
+        return Kt
+
+    # -- many states (post-processing at output times) -----------------------
+    def _slopes_many(self, QF: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        QT = np.asarray(QF).T
+        return np.asarray(self.Du @ QT).T, np.asarray(self.Dv @ QT).T
+
+    def energy_many(self, QF: np.ndarray) -> np.ndarray:
+        """energy() for states QF, shape (T, m) -> (T,) [J]."""
+        a, b = self._slopes_many(QF)
+        b2 = b * b
+        return (b2 * (0.5 * a + 0.125 * b2)) @ self._wEA
+
+    def force_many(self, QF: np.ndarray) -> np.ndarray:
+        """force() for states QF, shape (T, m) -> (T, m)."""
+        a, b = self._slopes_many(QF)
+        wb = self._wEA * b
+        s_u = 0.5 * wb * b
+        s_v = wb * (a + 0.5 * b * b)
+        return np.asarray(self._DuT @ s_u.T).T + np.asarray(self._DvT @ s_v.T).T

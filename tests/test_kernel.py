@@ -1,0 +1,122 @@
+"""The fast residual/Jacobian paths give the straightforward path's numbers.
+
+``dae.System.make_residual`` / ``make_jacobian`` (body by body, checked
+against central differences in test_jacobian.py) are the reference;
+``kernel.Kernel`` (whole-model numpy products) and the numba-compiled
+residual (``_numba``) must reproduce them to 1e-12 of the largest entry at
+random states, for every body, joint and force type. They are the same
+algebra evaluated in a different order, so the expected difference is
+round-off: a few 1e-16 of the largest term.
+
+Then whole runs: the same model integrated with each backend gives the same
+answer to within the integration tolerance (the step sequences may differ:
+IDA's step-size choices react to round-off differences in its Newton
+iterations).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexdae as fd
+from cases import slider_crank
+from flexdae import _numba
+from flexdae.dae import System
+from tests.test_jacobian import SOFT_E, forces_model, random_state
+
+TOL = 1e-12
+
+
+def models():
+    sec = fd.Section.circle(0.01)
+    beam = fd.Beam(0.4, 2, sec, fd.Material(SOFT_E, 7800.0))
+    nodal_loads = fd.Model("nodal_loads").add(
+        fd.FlexibleBody("beam", fd.mode_set(beam, "Nodal"), angle=0.4, angular_velocity=2.0),
+        fd.Revolute("pin", ("beam", 1), ground=(0.0, 0.0)),
+        fd.PointForce("f2", ("beam", 2), (0.3, -1.0), frame="body"),
+        fd.PointForce("f3", ("beam", 3), lambda t: (np.cos(t), 1.0)),
+        fd.Driver("x", "beam", fd.Motion.ramp(1.0, 0.5), coordinate="x"),
+    )
+    rigid = fd.Model("rigid").add(
+        fd.RigidBody("a", 1.0, 0.1, points={"p": (0.2, 0.0)}, position=(0.1, 0.0), angle=0.3),
+        fd.RigidBody("b", 2.0, 0.3, position=(0.5, 0.2)),
+        fd.Revolute("pin", ("a", "cm"), ground=(0.1, 0.0)),
+        fd.Revolute("ab", ("a", "p"), ("b", "cm")),
+        fd.Gravity(),
+    )
+    return {
+        "1N1C": slider_crank.build(coords="1N1C"),
+        "Nodal": slider_crank.build(coords="Nodal", elements=8),
+        "3N1A consistent": slider_crank.build(coords="3N1A", mass="consistent"),
+        "forces": forces_model(),
+        "nodal_loads": nodal_loads,
+        "rigid": rigid,
+    }
+
+
+MODELS = models()
+
+
+def evaluate(system, backend, formulation, t, y, yp, cj):
+    n = y.size
+    r, J = np.empty(n), np.empty((n, n))
+    system.residual_function(formulation, backend)(t, y, yp, r)
+    system.jacobian_function(formulation, backend)(t, y, yp, r, cj, J)
+    return r, J
+
+
+@pytest.mark.parametrize("formulation", ["index3", "ggl"])
+@pytest.mark.parametrize("name", list(MODELS))
+def test_backends_agree_at_random_states(name, formulation):
+    model = MODELS[name]
+    system = System(model)
+    backends = ["numpy"] + (["numba"] if _numba.AVAILABLE else [])
+    for seed in (1, 2):
+        y, yp, cj = random_state(model, system, formulation, seed)
+        r0, J0 = evaluate(system, "reference", formulation, 0.0137, y, yp, cj)
+        for b in backends:
+            r, J = evaluate(system, b, formulation, 0.0137, y, yp, cj)
+            assert np.abs(r - r0).max() <= TOL * np.abs(r0).max(), (b, "residual")
+            assert np.abs(J - J0).max() <= TOL * np.abs(J0).max(), (b, "Jacobian")
+        assert np.abs(r0).max() > 0
+
+
+def test_numba_is_used_when_installed():
+    system = System(MODELS["1N1C"])
+    system.residual_function("ggl", "auto")
+    assert system.backend_used["ggl"] == ("numba" if _numba.AVAILABLE else "numpy")
+
+
+def test_unknown_backend_is_rejected():
+    with pytest.raises(fd.InputError, match="backend"):
+        fd.simulate(MODELS["rigid"], 0.01, backend="fortran")
+
+
+@pytest.mark.parametrize("formulation", ["index3", "ggl"])
+def test_whole_runs_agree_between_backends(formulation):
+    """0.0125 s of the paper's 1N1C run (half a crank turn): probes equal to ~rtol."""
+    runs = {}
+    backends = ["reference", "numpy"] + (["numba"] if _numba.AVAILABLE else [])
+    for b in backends:
+        r = fd.simulate(
+            slider_crank.build(coords="1N1C"),
+            0.0125,
+            dt_out=1e-4,
+            formulation=formulation,
+            rtol=1e-8,
+            initial="quasi-static",
+            backend=b,
+        )
+        assert r.stats["backend"] == b
+        runs[b] = slider_crank.probes(r)
+    ref = runs["reference"]
+    # rtol 1e-8: the runs differ by their step sequences only. Measured: GGL
+    # ~1e-8 of the peak, index 3 2.6e-6 (its velocities are outside IDA's
+    # error test, solve.py): bounds 1e-6 and 1e-5, far below physical effects
+    bound = 1e-6 if formulation == "ggl" else 1e-5
+    for b in backends[1:]:
+        for key in ("mid_y_local", "reaction_y_local"):
+            scale = np.abs(ref[key]).max()
+            err = np.abs(runs[b][key] - ref[key]).max()
+            assert err < bound * scale, (b, key, err / scale)
