@@ -15,10 +15,14 @@ Mode kinds (all on the free DOFs, i.e. with the reference conditions held):
 - ``C`` constraint mode of DOF b: unit displacement at b, the other boundary
   DOFs held, the interior unloaded (Craig eq. 19.50);
 - ``RC`` residual constraint mode: the constraint mode M-orthogonalised
-  against the kept normal modes.
+  against the kept normal modes;
+- ``F`` foreshortening shape of a pair of the set's other shapes: the axial
+  field u_ij = -1/2 int_0^x psi_i' psi_j' dx, which lets a body with
+  geometric stiffening bend without spurious membrane strain (``stiffening``);
+  pairs (1,1), (1,2), (2,2), ... in the order of the other shapes.
 
 A set string combines them: ``"1N1C"``, ``"2N"``, ``"1A"``, ``"3N1A1C"``,
-``"Nodal"``. As in the paper, ``A`` and ``C`` in a set that also has normal
+``"Nodal"``, ``"1N1C(5x)1F"``. As in the paper, ``A`` and ``C`` in a set that also has normal
 modes mean the residual kinds; ``RA``/``RC`` may be written explicitly. The
 DOF of the i-th static mode is the i-th entry of ``attach_dofs`` /
 ``constraint_dofs``, or is written in parentheses: ``"1N1A(3y)"``.
@@ -326,7 +330,7 @@ def _residual_constraint(p: _Problem, dof: int, others, Phi) -> np.ndarray:
 # --------------------------------------------------------------------------
 # Named sets
 # --------------------------------------------------------------------------
-_TOKEN = re.compile(r"(\d+)(RA|RC|N|A|C)(?:\(([^)]*)\))?", re.IGNORECASE)
+_TOKEN = re.compile(r"(\d+)(RA|RC|N|A|C|F)(?:\(([^)]*)\))?", re.IGNORECASE)
 
 
 def parse_set(spec: str) -> list[tuple[str, int, list[str]]]:
@@ -349,6 +353,11 @@ def parse_set(spec: str) -> list[tuple[str, int, list[str]]]:
         dofs = [d for d in (m.group(3) or "").split(",") if d]
         if count < 1:
             raise ModeSetError(f"mode set {spec!r}: count of {kind} must be >= 1")
+        if dofs and kind == "F":
+            raise ModeSetError(
+                f"mode set {spec!r}: foreshortening shapes {count}F take no DOFs; they "
+                "follow the set's other shapes"
+            )
         if dofs and len(dofs) != count:
             raise ModeSetError(
                 f"mode set {spec!r}: {count}{kind} lists {len(dofs)} DOFs, need {count}"
@@ -359,7 +368,7 @@ def parse_set(spec: str) -> list[tuple[str, int, list[str]]]:
         raise ModeSetError(
             f"mode set {spec!r} does not parse at {s[pos:]!r}: write counts and kinds, "
             "e.g. '1N1C', '2N', '1A', '3N1A(2y)', or 'Nodal' (N normal, A attachment, "
-            "C constraint, RA/RC residual attachment/constraint)"
+            "C constraint, RA/RC residual attachment/constraint, F foreshortening)"
         )
     kinds = [k for k, _, _ in tokens]
     if len(set(kinds)) != len(kinds):
@@ -450,8 +459,65 @@ def mode_set(
                 )
             cols.append(psi[:, None])
             labels.append(f"{'R' if residual else ''}{base}({dof_name(d)})")
+    if "F" in counts:
+        Fs, flabels = _foreshortening_shapes(p, np.hstack(cols), labels, counts["F"][0], spec)
+        cols.append(Fs)
+        labels += flabels
     Psi = np.hstack(cols)
     return _finish(spec, beam, fixed, Psi, labels)
+
+
+def _foreshortening_shapes(p: _Problem, Psi, labels, count, spec):
+    """Axial shapes u_ij(x) = -1/2 int_0^x psi_i' psi_j' dx of pairs of the set's shapes.
+
+    The axial displacement that lets the bending shapes psi_i, psi_j bend
+    without membrane strain (u' + v'^2/2 = 0 for v = a psi_i: u = a^2 u_ii),
+    as a Ritz vector at the nodes' axial DOFs (``stiffening`` module
+    docstring, membrane locking). Pairs in the order (1,1), (1,2), (2,2),
+    (1,3), ... of the shapes listed before; ``count`` of them. The slopes come
+    from each element's cubic Hermite interpolant, integrated exactly
+    (3-point Gauss: the integrand is of degree 4 per element).
+    """
+    beam = p.beam
+    n_shapes = Psi.shape[1]
+    pairs = [(i, j) for j in range(n_shapes) for i in range(j + 1)]
+    if count > len(pairs):
+        raise ModeSetError(
+            f"mode set {spec!r}: {count}F asks for more foreshortening shapes than the "
+            f"{len(pairs)} pairs of its {n_shapes} other shapes"
+        )
+    Le = beam.element_length
+    g, w = np.polynomial.legendre.leggauss(3)
+    xi, w = 0.5 * (g + 1.0), 0.5 * w * Le
+    # v' at the Gauss points per unit element DOF (v1, r1, v2, r2)
+    bv = np.stack(
+        [
+            (-6 * xi + 6 * xi**2) / Le,
+            1 - 4 * xi + 3 * xi**2,
+            (6 * xi - 6 * xi**2) / Le,
+            -2 * xi + 3 * xi**2,
+        ],
+        axis=1,
+    )
+    dofs = beam.element_dofs()[:, [1, 2, 4, 5]]  # (elements, 4)
+    slopes = np.einsum("gk,ekm->egm", bv, Psi[dofs])  # (elements, gauss, shapes)
+    cols, out_labels = [], []
+    for i, j in pairs[:count]:
+        du = -0.5 * np.einsum("g,eg->e", w, slopes[:, :, i] * slopes[:, :, j])
+        u = np.concatenate([[0.0], np.cumsum(du)])  # at the nodes, u(0) = 0
+        col = np.zeros(beam.ndof)
+        col[0::3] = u
+        held = [d for d in p.fixed if d % 3 == 0 and abs(col[d]) > 0]
+        if held and max(abs(col[d]) for d in held) > 1e-12 * np.abs(u).max():
+            raise ModeSetError(
+                f"mode set {spec!r}: the foreshortening of {labels[i]}, {labels[j]} moves "
+                f"the held axial DOF {dof_name(held[-1])}; F shapes need the far end "
+                "free axially (simply supported or cantilever reference)"
+            )
+        col[list(p.fixed)] = 0.0
+        cols.append(col[:, None])
+        out_labels.append(f"F({labels[i]},{labels[j]})")
+    return np.hstack(cols), out_labels
 
 
 def craig_bampton(beam: Beam, interface, n_normal: int, *, reference=SIMPLY_SUPPORTED) -> ModeSet:

@@ -463,3 +463,56 @@ def test_more_shapes_than_transverse_mass_dofs_raise(spec):
 def test_errors_are_flexdae_errors():
     """Every error above derives from FlexdaeError (and ValueError)."""
     assert issubclass(ModeSetError, FlexdaeError) and issubclass(MeshError, ValueError)
+
+
+# ---------------------------------------------------------------------------
+# Foreshortening shapes (kind F)
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("mass", MASSES)
+def test_foreshortening_of_first_mode_closed_form(mass):
+    """F(N1,N1) of a simply supported beam: u(L) = -1/2 int phi_1'^2 dx.
+
+    The first mode is a sin(pi x / L) to the FE's accuracy (its frequency is
+    within 2e-5 on 16 elements), so with a its mid-span value the end moves
+    by -pi^2 a^2 / (4 L) (integral of cos^2). Expected within 1e-4; the shape
+    is purely axial and zero at node 1.
+    """
+    beam = rod(16, mass)
+    ms = mode_set(beam, "1N1F")
+    assert ms.labels == ("N1", "F(N1,N1)")
+    phi, F = ms.Psi[:, 0], ms.Psi[:, 1]
+    a = phi[beam.dof("9y")]
+    expected = -(np.pi**2) * a**2 / (4 * L)
+    assert F[beam.dof("17x")] == pytest.approx(expected, rel=1e-4)
+    assert np.all(F[1::3] == 0) and np.all(F[2::3] == 0) and F[0] == 0
+
+
+@pytest.mark.parametrize("mass", MASSES)
+def test_foreshortening_relaxes_membrane_strain(mass):
+    """v = a psi_1 with u = a^2 F(N1,N1): the membrane strain u' + v'^2/2 averages
+    to zero over every element (the nodal F values are the exact integral),
+    while without the F shape it is v'^2/2 > 0 everywhere (stiffening.py,
+    membrane locking)."""
+    from flexdae.stiffening import VonKarman
+
+    beam = rod(16, mass)
+    vk = VonKarman(mode_set(beam, "1N1F"))
+    a = 0.01  # modal amplitude (a few mm of mid-span deflection)
+    u1, v1 = vk.slopes(np.array([a, a**2]))
+    eps = (u1 + 0.5 * v1**2).reshape(16, -1)
+    w = vk.weight.reshape(16, -1)
+    element_mean = (eps * w).sum(axis=1) / w.sum(axis=1)
+    scale = np.abs(0.5 * v1**2).max()
+    assert np.abs(element_mean).max() < 1e-10 * scale
+    u0, v0 = vk.slopes(np.array([a, 0.0]))
+    assert np.all(u0 + 0.5 * v0**2 >= 0) and (0.5 * v0**2).max() == pytest.approx(scale)
+
+
+def test_foreshortening_errors():
+    beam = rod(4)
+    with pytest.raises(ModeSetError, match="take no DOFs"):
+        mode_set(beam, "1N1F(5x)")
+    with pytest.raises(ModeSetError, match="pairs"):
+        mode_set(beam, "1N2F")
+    with pytest.raises(ModeSetError, match="held axial DOF"):
+        mode_set(beam, "1N1F", reference=["1x", "1y", "5x", "5y"])
