@@ -18,10 +18,24 @@ Jacobian (option ``jacobian``): ``"analytic"`` (default) is flexdae's
 analytic Jacobian; ``"dq"`` is scikit-sundae's column-grouped difference
 quotient over flexdae's sparsity pattern (its increments scale with |y| and
 |h y'|, not with atol, so the excluded variables do not spoil it). Linear
-solver (option ``linsolver``): ``"dense"`` (default), ``"lapackdense"``, or
-``"sparse"`` (SuperLU_MT on the sparsity pattern). The pattern is the union of
-the nonzeros of the analytic Jacobian at three random states: structural
-zeros are exact zeros of every term.
+solver (option ``linsolver``): ``"auto"`` (default) is SUNDIALS' own dense LU
+up to 200 DAE variables and LAPACK's above (the same factorization; LAPACK's
+measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
+~25 % slower on 16 elements); ``"dense"``, ``"lapackdense"``, or ``"sparse"``
+(SuperLU_MT on the sparsity pattern). The pattern is the union of the
+nonzeros of the analytic Jacobian at three random states: structural zeros
+are exact zeros of every term.
+
+Residual (option ``backend``, ``dae.BACKENDS``): ``"auto"`` takes the
+numba-compiled residual when numba is installed, else the vectorized numpy
+one; the Jacobian is the vectorized analytic one. All are tested equal to
+the body-by-body reference to 1e-12.
+
+Other IDA options keep SUNDIALS' defaults: max_order 5 (measured on the
+4-element Nodal rod, GGL, rtol 1e-6: orders 3 and 2 took 5.2x and 0.7x the
+steps of order 5 but 6x and 2.3x its wall time, with 5-7x the Jacobian
+evaluations), first step chosen by IDA. Steps are counted as step attempts,
+from the times of residual calls (``stats["steps"]``).
 
 Absolute tolerances per variable type, from ``rtol`` and the model's
 length scale L (largest body size): frame positions rtol*L; angles rtol;
@@ -49,7 +63,8 @@ from .results import BodyInfo, Results
 log = logging.getLogger(__name__)
 
 EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
-LINSOLVERS = ("dense", "lapackdense", "sparse")
+LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
+AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
 
 _OPTIONS = {
@@ -64,7 +79,7 @@ _OPTIONS = {
     "first_step": 0.0,
     "max_step": 0.0,
     "max_order": 5,
-    "linsolver": "dense",
+    "linsolver": "auto",
     "jacobian": "analytic",
     "backend": "auto",
     "divergence_bound": 1.0,
@@ -194,6 +209,8 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     q0, v0 = model.initial_coordinates()
     q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=opts["initial"])
     N = system.layout.size(formulation)
+    if opts["linsolver"] == "auto":
+        opts["linsolver"] = "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
     y0 = np.zeros(N)
     yp0 = np.zeros(N)
     L = system.layout
