@@ -28,7 +28,7 @@ FORMULATIONS = ("index3", "ggl")
 # Implementations of the same residual and Jacobian (tests hold them equal to 1e-12):
 #   "reference": this module's body-by-body methods (clear, slow: ~0.6 ms per call)
 #   "numpy": kernel.Kernel, whole-model vectorized products
-#   "numba": the residual compiled by _numba (optional extra), Jacobian from Kernel
+#   "numba": residual and Jacobian compiled by _numba (optional extra)
 #   "auto": numba when it imports, else numpy
 BACKENDS = ("auto", "numba", "numpy", "reference")
 
@@ -78,9 +78,19 @@ class System:
 
     def jacobian_function(self, formulation: str, backend: str = "auto"):
         """Dense ``jac(t, y, yp, res, cj, JJ)`` of the chosen implementation."""
-        if backend == "reference":
-            return self.make_jacobian(formulation)
-        return self.kernel.make_jacobian(formulation)
+        if backend not in BACKENDS:
+            raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if backend in ("auto", "numba"):
+            from . import _numba
+
+            if _numba.AVAILABLE:
+                return _numba.make_jacobian(self.kernel, formulation)
+            if backend == "numba":
+                raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
+            backend = "numpy"
+        if backend == "numpy":
+            return self.kernel.make_jacobian(formulation)
+        return self.make_jacobian(formulation)
 
     # -- helpers --------------------------------------------------------------
     def split(self, q):

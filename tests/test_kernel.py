@@ -3,10 +3,11 @@
 ``dae.System.make_residual`` / ``make_jacobian`` (body by body, checked
 against central differences in test_jacobian.py) are the reference;
 ``kernel.Kernel`` (whole-model numpy products) and the numba-compiled
-residual (``_numba``) must reproduce them to 1e-12 of the largest entry at
-random states, for every body, joint and force type. They are the same
-algebra evaluated in a different order, so the expected difference is
-round-off: a few 1e-16 of the largest term.
+residual and Jacobian (``_numba``) must reproduce them to 1e-12 of the
+largest entry at random states, for every body, joint and force type and
+with geometric stiffening. They are the same algebra evaluated in a
+different order, so the expected difference is round-off: a few 1e-16 of the
+largest term (measured entry by entry: <= 3e-13 of each entry, most ~1e-15).
 
 Then whole runs: the same model integrated with each backend gives the same
 answer to within the integration tolerance (the step sequences may differ:
@@ -52,6 +53,9 @@ def models():
         "forces": forces_model(),
         "nodal_loads": nodal_loads,
         "rigid": rigid,
+        # an axial constraint mode (5x) and foreshortening shapes: the stiffening
+        # tangent is ~2 % of the largest Jacobian entry at the random states
+        "1N1C(5x)1F stiffening": slider_crank.build(coords="1N1C(5x)1F", geometric_stiffening=True),
     }
 
 
@@ -60,7 +64,7 @@ MODELS = models()
 
 def evaluate(system, backend, formulation, t, y, yp, cj):
     n = y.size
-    r, J = np.empty(n), np.empty((n, n))
+    r, J = np.full(n, np.nan), np.full((n, n), np.nan)  # IDA reuses JJ: all entries set
     system.residual_function(formulation, backend)(t, y, yp, r)
     system.jacobian_function(formulation, backend)(t, y, yp, r, cj, J)
     return r, J
@@ -86,6 +90,8 @@ def test_numba_is_used_when_installed():
     system = System(MODELS["1N1C"])
     system.residual_function("ggl", "auto")
     assert system.backend_used["ggl"] == ("numba" if _numba.AVAILABLE else "numpy")
+    jac = system.jacobian_function("ggl", "auto")
+    assert jac.__module__ == ("flexdae._numba" if _numba.AVAILABLE else "flexdae.kernel")
 
 
 def test_unknown_backend_is_rejected():
