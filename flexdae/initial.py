@@ -161,28 +161,54 @@ def _quasi_static(system, t0, q, v, *, tol, max_iter):
     )
 
 
+def _too_large(system, q, qf_new, el) -> bool:
+    """Whether some flexible body's largest nodal translation exceeds its length."""
+    q = q.copy()
+    q[el] = qf_new
+    for b, s in zip(system.model.bodies, system.sl):
+        if b.n_elastic:
+            Psi = b.modes.Psi
+            trans = Psi[np.arange(Psi.shape[0]) % 3 != 2]
+            if np.abs(trans @ q[s.start + 3 : s.stop]).max() > b.modes.beam.length:
+                return True
+    return False
+
+
 def _quasi_static_at(t0, q, v, system, ref, el, K, tol, max_iter):
     """Fixed-point iteration on [[M_rr, 0, Pr^T], [M_fr, K, Pf^T], [Pr, 0, 0]]
     [a_r; q_f; lam] = [Q_r; Q_f + K q_f; gamma], with a_f = 0 and the given v."""
     q = q.copy()
     nr, ne, nc = ref.size, el.size, system.nc
     change = np.inf
+    stiff = [(s, d.stiff) for d, s in zip(system.dyn, system.sl) if d.stiff is not None]
     for _ in range(max_iter):
         M = system.mass(q)
         P = system.phi_q(q)
         Q = system.applied(t0, q, v)
         g = system.gamma(q, v, t0)
+        Kt = K  # with geometric stiffening: its tangent too (a Newton step in q_f)
+        if stiff:
+            Kt = K.copy()
+            for s, st in stiff:
+                f = slice(s.start + 3, s.stop)
+                Kt[f, f] += st.tangent(q[f])
         A = np.zeros((nr + ne + nc, nr + ne + nc))
         A[:nr, :nr] = M[np.ix_(ref, ref)]
         A[:nr, nr + ne :] = P[:, ref].T
         A[nr : nr + ne, :nr] = M[np.ix_(el, ref)]
-        A[nr : nr + ne, nr : nr + ne] = K[np.ix_(el, el)]
+        A[nr : nr + ne, nr : nr + ne] = Kt[np.ix_(el, el)]
         A[nr : nr + ne, nr + ne :] = P[:, el].T
         A[nr + ne :, :nr] = P[:, ref]
-        rhs = np.concatenate([Q[ref], Q[el] + K[np.ix_(el, el)] @ q[el], g])
+        rhs = np.concatenate([Q[ref], Q[el] + Kt[np.ix_(el, el)] @ q[el], g])
         sol = np.linalg.solve(A, rhs)
         qf_new = sol[nr : nr + ne]
         change = np.abs(qf_new - q[el]).max()
+        if not np.all(np.isfinite(qf_new)) or _too_large(system, q, qf_new, el):
+            raise InitialConditionError(
+                "quasi-static initial state: the iteration diverged (elastic deflection "
+                "beyond a body length); the inertia loads may exceed what the elastic "
+                "body can carry at this speed (buckling?). Use initial='undeformed'"
+            )
         q[el] = qf_new
         q = project_positions(system, q, t0, tol=tol)
         v = project_velocities(system, q, v, t0, cols=ref)

@@ -65,14 +65,22 @@ What the projection keeps and what it neglects
   multiple of the bending energy EI a^2 (pi/L)^4 L / 4 and with
   c = a^2 / (16 r^2), r^2 = I/A (the radius of gyration):
   3 c without axial shapes; c with one uniform-stretch mode (the variance of
-  v'^2/2 stays); (pi/n)^2 c / 3 with the ``"Nodal"`` set of n elements (u'
-  is constant and v'^2 quartic in each element, so N = 0 holds in each
-  element's mean only). For the paper's rod (r = 1.59 mm) at its 2.9 cm
+  v'^2/2 stays); (pi/n)^2 c / 3 for the ``"Nodal"`` set of n elements with
+  the membrane strain taken point by point (u' is constant and v'^2 quartic
+  in each element). For the paper's rod (r = 1.59 mm) at its 2.9 cm
   mid-span deflection c = 21: the spurious energy is 63, 21 and, with 4, 16,
-  64 Nodal elements, about 3.9, 0.27, 0.017 times the bending energy. Large
-  deflections therefore need bases with foreshortening shapes (axial shapes
-  u_ij = -1/2 int_0^x phi_i' phi_j' of the kept bending modes, or fine
-  Nodal meshes).
+  64 Nodal elements, about 3.9, 0.27, 0.017 times the bending energy.
+  Hence the default ``membrane="element"``: each element's membrane strain
+  is its mean, u'_e + mean(v'^2)/2, which the element's constant u' can
+  cancel (reduced integration of the membrane strain, the classical remedy
+  of membrane locking: Stolarski & Belytschko, J. Appl. Mech. 49, 1982).
+  It removes the element-level locking: a Nodal mesh then relaxes a bent
+  beam exactly (tested). A modal basis still needs the axial
+  freedom: the foreshortening shapes ``F`` of ``modes`` (u_ij = -1/2
+  int_0^x psi_i' psi_j') relax its bending shapes exactly, or the full axial
+  field (constraint modes at every axial DOF); one uniform-stretch mode
+  keeps the variance of the element means. ``membrane="pointwise"`` keeps
+  the plain integral (for comparison).
 - Shear deformation, rotary inertia, the change of the cross-section, the
   u'^2/2 term of the Green-Lagrange strain and rotations of the
   cross-section of order one are neglected (von Karman order): the frame of
@@ -112,6 +120,7 @@ SPARSE_MAX_DENSITY = 0.3  # ... if at most this fraction of entries is non-zero
 GRAM_MAX_DENSITY = 0.12  # ... and use sparse products in tangent below this one
 DROP_TOL = 1e-15  # entries below this fraction of their row's maximum are zero
 AXIAL_TOL = 1e-10  # no axial shape if max |u'| <= this fraction of max |u'|, |v'|
+MEMBRANE = ("element", "pointwise")  # membrane strain: element mean (default) or at each point
 
 
 def slope_matrices(xi: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
@@ -193,6 +202,12 @@ class VonKarman:
         The body's reduced basis; ``modes.Psi`` maps its m elastic
         coordinates to the full nodal DOF vector (3 per node: x, y, r).
 
+    membrane : {"element", "pointwise"}
+        ``"element"`` (default): the membrane strain u' + v'^2/2 enters as its
+        mean over each element, eps_e = u'_e + mean(v'^2)/2 (u' is constant in
+        an element), which removes the element's membrane locking (module
+        docstring); ``"pointwise"``: at every Gauss point, the plain integral.
+
     Attributes
     ----------
     Du, Dv : ndarray or scipy.sparse.csr_matrix, shape (n_elements * 5, m)
@@ -216,7 +231,10 @@ class VonKarman:
         If ``modes`` is not a ``ModeSet``.
     """
 
-    def __init__(self, modes: ModeSet):
+    def __init__(self, modes: ModeSet, membrane: str = "element"):
+        if membrane not in MEMBRANE:
+            raise InputError(f"VonKarman: membrane must be one of {MEMBRANE}, got {membrane!r}")
+        self.membrane = membrane
         if not isinstance(modes, ModeSet):
             raise InputError(
                 f"VonKarman: modes must be a flexdae.modes.ModeSet (e.g. "
@@ -238,6 +256,8 @@ class VonKarman:
         G = self._Dv_gram
         self._Dv_gramT = G.T.tocsr() if sp.issparse(G) else G.T
         self._wEA = self.weight * self.EA
+        self._ne, self._ng = beam.elements, GAUSS_XI.size
+        self._LeEA = Le * self.EA
         self.size = m
         self.name = modes.name
         if not self.has_axial:
@@ -258,32 +278,60 @@ class VonKarman:
         """u' and v' [-] at the Gauss points, each shape (n_elements * 5,)."""
         return self.Du @ qf, self.Dv @ qf
 
+    def _half_b2(self, b: np.ndarray) -> np.ndarray:
+        """v'^2/2 at the Gauss points, or its element mean repeated on them (..., n)."""
+        h = 0.5 * b * b
+        if self.membrane == "pointwise":
+            return h
+        ne, ng = self._ne, self._ng
+        mean = h.reshape(h.shape[:-1] + (ne, ng)) @ GAUSS_W
+        return np.repeat(mean, ng, axis=-1)
+
     def axial_force(self, qf: np.ndarray) -> np.ndarray:
-        """N = EA (u' + v'^2/2) [N] at the Gauss points, shape (n_elements * 5,)."""
+        """N = EA (u' + v'^2/2) [N] at the Gauss points, shape (n_elements * 5,)
+        (with ``membrane="element"`` the element's mean, repeated on its points)."""
         a, b = self.slopes(qf)
-        return self.EA * (a + 0.5 * b * b)
+        return self.EA * (a + self._half_b2(b))
 
     def energy(self, qf: np.ndarray) -> float:
-        """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' v'^2/2 + v'^4/8)."""
+        """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' h + h^2/2), h = v'^2/2
+        (pointwise, or its element mean)."""
         a, b = self.slopes(qf)
-        b2 = b * b
-        return float(self._wEA @ (b2 * (0.5 * a + 0.125 * b2)))
+        h = self._half_b2(b)
+        return float(self._wEA @ (h * (a + 0.5 * h)))
 
     def force(self, qf: np.ndarray) -> np.ndarray:
         """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
         a, b = self.slopes(qf)
-        wb = self._wEA * b
-        return self._DuT @ (0.5 * wb * b) + self._DvT @ (wb * (a + 0.5 * b * b))
+        h = self._half_b2(b)
+        return self._DuT @ (self._wEA * h) + self._DvT @ (self._wEA * b * (a + h))
 
     def tangent(self, qf: np.ndarray) -> np.ndarray:
         """d force / d qf, shape (m, m), symmetric (dense)."""
         a, b = self.slopes(qf)
+        h = self._half_b2(b)
         wb = self._wEA * b
         C = _weighted_gram(self._DuT, wb, self._Dv_gram)
-        Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + 1.5 * b * b), self._Dv_gram)
+        if self.membrane == "pointwise":
+            Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + 3.0 * h), self._Dv_gram)
+        else:
+            Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + h), self._Dv_gram)
+            dm = self._element_mean_rows(b)  # d(mean v'^2/2)/dq per element (ne, m)
+            Kt += self._LeEA * (dm.T @ dm)
         Kt += C
         Kt += C.T
         return Kt
+
+    def _element_mean_rows(self, b: np.ndarray) -> np.ndarray:
+        """Rows sum_g W_g b_g Dv_g of every element: d(mean v'^2/2)/dq, dense (ne, m)."""
+        ne, ng = self._ne, self._ng
+        wts = np.tile(GAUSS_W, ne) * b
+        D = self._Dv_gram
+        if sp.issparse(D):
+            rows = np.repeat(np.arange(ne), ng)
+            S = sp.csr_matrix((wts, (rows, np.arange(ne * ng))), shape=(ne, ne * ng))
+            return np.asarray((S @ D).todense())
+        return (wts[:, None] * D).reshape(ne, ng, -1).sum(axis=1)
 
     # -- many states (post-processing at output times) -----------------------
     def _slopes_many(self, QF: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -293,13 +341,13 @@ class VonKarman:
     def energy_many(self, QF: np.ndarray) -> np.ndarray:
         """energy() for states QF, shape (T, m) -> (T,) [J]."""
         a, b = self._slopes_many(QF)
-        b2 = b * b
-        return (b2 * (0.5 * a + 0.125 * b2)) @ self._wEA
+        h = self._half_b2(b)
+        return (h * (a + 0.5 * h)) @ self._wEA
 
     def force_many(self, QF: np.ndarray) -> np.ndarray:
         """force() for states QF, shape (T, m) -> (T, m)."""
         a, b = self._slopes_many(QF)
-        wb = self._wEA * b
-        s_u = 0.5 * wb * b
-        s_v = wb * (a + 0.5 * b * b)
+        h = self._half_b2(b)
+        s_u = self._wEA * h
+        s_v = self._wEA * b * (a + h)
         return np.asarray(self._DuT @ s_u.T).T + np.asarray(self._DvT @ s_v.T).T

@@ -106,8 +106,9 @@ SETS_FOR_DERIVATIVES = [
 ]
 
 
+@pytest.mark.parametrize("membrane", ["element", "pointwise"])
 @pytest.mark.parametrize("elements, mass, spec", SETS_FOR_DERIVATIVES)
-def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, monkeypatch):
+def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, membrane, monkeypatch):
     """force = d energy / dq and tangent = d force / dq by central differences.
 
     The energy is a quartic polynomial in q, so with the step h_j = 1e-4 |q_j|
@@ -118,7 +119,7 @@ def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, monkeyp
     if spec == "sparse":
         all_sparse(monkeypatch)
     ms = nodal_set(elements) if elements == 64 else mode_set(rod(elements, mass), spec)
-    vk = VonKarman(ms)
+    vk = VonKarman(ms, membrane=membrane)
     assert stiffening.sp.issparse(vk.Dv) == (spec == "sparse")
     q = smooth_state(ms, np.random.default_rng(elements))
     h = 1e-4 * np.maximum(np.abs(q), 1e-3 * np.abs(q).max())
@@ -137,8 +138,11 @@ def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, monkeyp
 # ---------------------------------------------------------------------------
 # 2. the energy against an independent quadrature
 # ---------------------------------------------------------------------------
-def von_karman_energy_simpson(beam: Beam, d: np.ndarray, n_sub: int = 400):
+def von_karman_energy_simpson(beam: Beam, d: np.ndarray, n_sub: int = 400, membrane="pointwise"):
     """Total and nonlinear von Karman energy [J] of nodal DOFs d, by Simpson.
+
+    ``membrane="element"``: the membrane strain is its element mean,
+    du + mean(v'^2)/2 (the mean by the same Simpson rule).
 
     Written without flexdae's shape functions: per element, u is the line
     through (0, u1), (Le, u2) and v the cubic with v(0) = v1, v'(0) = r1,
@@ -160,21 +164,28 @@ def von_karman_energy_simpson(beam: Beam, d: np.ndarray, n_sub: int = 400):
         du = (u2 - u1) / Le
         dv = c[1] + 2 * c[2] * x + 3 * c[3] * x**2
         ddv = 2 * c[2] + 6 * c[3] * x
-        eps = du + 0.5 * dv**2
-        total += w @ (0.5 * EA * eps**2 + 0.5 * EI * ddv**2)
-        extra += w @ (0.5 * EA * (du * dv**2 + 0.25 * dv**4))
+        if membrane == "pointwise":
+            eps = du + 0.5 * dv**2
+            total += w @ (0.5 * EA * eps**2 + 0.5 * EI * ddv**2)
+            extra += w @ (0.5 * EA * (du * dv**2 + 0.25 * dv**4))
+        else:
+            mean = w @ (0.5 * dv**2) / Le
+            total += 0.5 * EA * Le * (du + mean) ** 2 + w @ (0.5 * EI * ddv**2)
+            extra += EA * Le * (du * mean + 0.5 * mean**2)
     return total, extra
 
 
+@pytest.mark.parametrize("membrane", ["element", "pointwise"])
 @pytest.mark.parametrize(
     "mass, spec", [("consistent", "Nodal"), ("lumped", "Nodal"), ("lumped", "3N1C(9x)")]
 )
-def test_energy_equals_independent_quadrature(mass, spec):
-    """energy(q) + q.K.q/2 = int EA/2 (u' + v'^2/2)^2 + EI/2 v''^2, to 1e-8."""
+def test_energy_equals_independent_quadrature(mass, spec, membrane):
+    """energy(q) + q.K.q/2 = int EA/2 (u' + v'^2/2)^2 + EI/2 v''^2, to 1e-8
+    (the membrane strain pointwise or its element mean)."""
     ms = mode_set(rod(8, mass), spec)
-    vk = VonKarman(ms)
+    vk = VonKarman(ms, membrane=membrane)
     q = smooth_state(ms, np.random.default_rng(7))
-    total, extra = von_karman_energy_simpson(ms.beam, ms.Psi @ q)
+    total, extra = von_karman_energy_simpson(ms.beam, ms.Psi @ q, membrane=membrane)
     assert abs(extra) > 0.01 * total  # the nonlinear part matters at this state
     assert vk.energy(q) == pytest.approx(extra, rel=1e-8)
     assert vk.energy(q) + 0.5 * q @ ms.K @ q == pytest.approx(total, rel=1e-8)
@@ -486,10 +497,10 @@ def test_sets_without_axial_shape_do_not_stiffen(spec):
     assert abs(first_bending_shift(ms, 0.5 * P_EULER)) < 1e-12 * ms.frequencies[0] ** 2
 
 
-def membrane_energy_ratio(ms, q, axial) -> float:
+def membrane_energy_ratio(ms, q, axial, membrane="pointwise") -> float:
     """Energy beyond the linear bending one after relaxing ``axial``, over
     EA a^4 (pi/L)^4 L / 64 (a = L/100 the mid-span deflection)."""
-    vk = VonKarman(ms)
+    vk = VonKarman(ms, membrane=membrane)
     if axial.any():
         q = relax_axial(ms, vk, q, axial)
     qb = np.where(axial, 0.0, q)
@@ -529,6 +540,46 @@ def test_spurious_membrane_energy_of_a_bent_beam(spec, expected):
         q[0] = L / 100 / np.abs(ms.Psi[1::3, 0]).max()
         axial = np.array([lab != "N1" for lab in ms.labels])
     assert membrane_energy_ratio(ms, q, axial) == pytest.approx(expected, rel=2e-3)
+
+
+def bent_state(spec, elements=16):
+    """(mode set, q, axial mask) of v = a sin(pi x/L), a = L/100, as in the test above."""
+    ms = mode_set(rod(elements), spec)
+    if spec == "Nodal":
+        dofs = nodal_dofs(ms)
+        q = np.where(dofs % 3 == 1, L / 100 * np.sin(np.pi * ms.beam.x[dofs // 3] / L), 0.0)
+        return ms, q, dofs % 3 == 0
+    q = np.zeros(ms.size)
+    q[0] = L / 100 / np.abs(ms.Psi[1::3, 0]).max()
+    return ms, q, np.array([lab != "N1" for lab in ms.labels])
+
+
+@pytest.mark.parametrize("spec", ["Nodal", "1N1F", "1N1C(17x)1F"])
+def test_element_mean_membrane_does_not_lock(spec):
+    """membrane="element" (the default): with the axial DOFs free (Nodal) or
+    the foreshortening shape of N1 in the basis (F, modes.py), every element's
+    mean membrane strain can vanish, so the energy beyond bending relaxes to 0
+    as it does for the exact beam (measured ~1e-13 of the locked scale),
+    where the pointwise integral keeps (pi h/L)^2/3 of it (Nodal, test above)
+    or the full variance of v'^2/2 (one uniform-stretch mode)."""
+    ms, q, axial = bent_state(spec)
+    assert abs(membrane_energy_ratio(ms, q, axial, membrane="element")) < 1e-8
+    if spec == "Nodal":
+        locked = membrane_energy_ratio(ms, q, axial, membrane="pointwise")
+        assert locked == pytest.approx((np.pi / 16) ** 2 / 3, rel=2e-2)
+
+
+def test_element_mean_membrane_locks_without_axial_freedom():
+    """One uniform-stretch mode: element means of v'^2/2 still vary along the
+    beam; their variance stays (between the pointwise value 1 and 0)."""
+    ms, q, axial = bent_state("1N1C(17x)")
+    ratio = membrane_energy_ratio(ms, q, axial, membrane="element")
+    assert 0.9 < ratio < 1.0
+
+
+def test_unknown_membrane_is_rejected():
+    with pytest.raises(InputError, match="membrane"):
+        VonKarman(mode_set(rod(4), "Nodal"), membrane="average")
 
 
 # ---------------------------------------------------------------------------
