@@ -176,10 +176,12 @@ def run_study(out: Path, *, quick: bool = False, echo=print, convergence: bool =
         info[s] = {
             "size": res.bodies["rod"].Psi.shape[1],
             "wall": wall,
+            "ida": res.stats["wall_time"],
             "steps": res.stats["steps"],
         }
         res.to_csv(out / f"probes_{s}.csv", probes)
-        echo(f"  {s}: {info[s]['steps']} steps, {wall:.2f} s")
+        ida = res.stats["wall_time"]
+        echo(f"  {s}: {info[s]['steps']} steps, IDA {ida:.2f} s, {wall:.2f} s in all")
     f = findings(runs)
     figs = []
     try:
@@ -265,18 +267,27 @@ def write_report(path: Path, runs, info, f, conv, params) -> Path:
         f"undeformed start; run parameters {params or 'defaults (t_end 0.1 s, dt_out 1e-5 s)'}."
     )
     lines += ["", "## Runs", ""]
-    head = "| set | size | run time [s] | steps |"
-    sep = "|---|---|---|---|"
+    head = "| set | size | IDA [s] | run time [s] | steps |"
+    sep = "|---|---|---|---|---|"
     for p in sc.PROBES:
         head += f" {p} peak | {p} RMS |"
         sep += "---|---|"
     lines += [head, sep]
     for s, (_, pr) in runs.items():
-        row = f"| {s} | {info[s]['size']} | {info[s]['wall']:.2f} | {info[s]['steps']} |"
+        row = (
+            f"| {s} | {info[s]['size']} | {info[s]['ida']:.2f} | {info[s]['wall']:.2f} "
+            f"| {info[s]['steps']} |"
+        )
         for p in sc.PROBES:
             x = np.asarray(pr[p])
             row += f" {amplitude(x):.4g} | {np.sqrt(np.mean(x**2)):.4g} |"
         lines.append(row)
+    lines += [
+        "",
+        "IDA: the integration (Results.stats['wall_time']); run time: the whole build and "
+        "simulate call, with the post-processing of every output time (and, in the first run "
+        "of a process, loading numba's compiled residual).",
+    ]
     lines += ["", "## Findings as numbers", "", "max |a - b| / max |b|:", ""]
     lines += ["| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v:.3g} |" for k, v in f.items()]
