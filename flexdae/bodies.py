@@ -23,7 +23,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, MeshError, ModelError, check_finite, check_positive
+from .errors import (
+    InputError,
+    MeshError,
+    ModelError,
+    check_choice,
+    check_finite,
+    check_number,
+    check_positive,
+    check_vector,
+)
 from .modes import Invariants, ModeSet
 
 
@@ -96,10 +105,11 @@ class Body:
         raise NotImplementedError
 
     def _init_pose(self, position, angle, velocity, angular_velocity):
-        self.position = check_finite(self.name, "position", position).reshape(2)
-        self.angle = float(check_finite(self.name, "angle", angle))
-        self.velocity = check_finite(self.name, "velocity", velocity).reshape(2)
-        self.angular_velocity = float(check_finite(self.name, "angular_velocity", angular_velocity))
+        part = f"body {self.name!r}"
+        self.position = check_vector(part, "position", position)
+        self.angle = check_number(part, "angle", angle)
+        self.velocity = check_vector(part, "velocity", velocity)
+        self.angular_velocity = check_number(part, "angular_velocity", angular_velocity)
 
     def __repr__(self):
         return f"{type(self).__name__}({self.name!r}, m={self.n_elastic})"
@@ -140,8 +150,12 @@ class RigidBody(Body):
         self.inv = Invariants.rigid(m, J)
         self.K = np.zeros((0, 0))
         self.D = np.zeros((0, 0))
+        if points is not None and not isinstance(points, dict):
+            raise InputError(
+                f"RigidBody {name!r}: points must be a dict name -> (x, y), got {points!r}"
+            )
         self.points = {
-            str(k): check_finite(f"RigidBody {name!r}", f"points[{k!r}]", v).reshape(2)
+            str(k): check_vector(f"RigidBody {name!r}", f"points[{k!r}]", v)
             for k, v in (points or {}).items()
         }
         self._init_pose(position, angle, velocity, angular_velocity)
@@ -175,6 +189,9 @@ class Damping:
 
     kind: str
     value: float = field(default=0.0)
+
+    def __post_init__(self):
+        check_choice("Damping", "kind", self.kind, ("stiffness", "modal"))
 
     @classmethod
     def stiffness(cls, beta: float) -> Damping:
@@ -232,6 +249,11 @@ class FlexibleBody(Body):
             raise InputError(f"FlexibleBody: name must be a non-empty string, got {name!r}")
         if not isinstance(modes, ModeSet):
             raise InputError(f"FlexibleBody {name!r}: modes must be a ModeSet, got {modes!r}")
+        if damping is not None and not isinstance(damping, Damping):
+            raise InputError(
+                f"FlexibleBody {name!r}: damping must be Damping.modal(zeta) or "
+                f"Damping.stiffness(beta), got {damping!r}"
+            )
         self.name = name
         self.modes = modes
         self.inv = modes.invariants

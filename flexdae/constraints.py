@@ -24,7 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bodies import CoordinateKinematics, PointKinematics
-from .errors import InputError, MeshError, ModelError, check_finite
+from .errors import (
+    InputError,
+    MeshError,
+    ModelError,
+    check_finite,
+    check_number,
+    check_positive,
+    check_vector,
+)
 
 
 # ---------------------------------------------------------------------------
@@ -61,10 +69,9 @@ class Motion:
 
         omega(t) = (Os/Ts)(t - Ts/(2 pi) sin(2 pi t / Ts)) for t < Ts, Os after.
         """
-        Os = float(check_finite("Motion.spin_up", "final_speed", final_speed))
-        Ts = float(duration)
-        if not Ts > 0:
-            raise InputError(f"Motion.spin_up: duration must be positive, got {duration!r}")
+        Os = check_number("Motion.spin_up", "final_speed", final_speed)
+        Ts = check_positive("Motion.spin_up", "duration", duration)
+        start = check_number("Motion.spin_up", "start", start)
         k = 2 * np.pi / Ts
 
         def f(t):
@@ -83,9 +90,9 @@ class Motion:
     @classmethod
     def ramp(cls, final_speed: float, duration: float, start: float = 0.0) -> Motion:
         """Speed rising linearly from 0 to ``final_speed`` over ``duration``, then constant."""
-        Os, Ts = float(final_speed), float(duration)
-        if not Ts > 0:
-            raise InputError(f"Motion.ramp: duration must be positive, got {duration!r}")
+        Os = check_number("Motion.ramp", "final_speed", final_speed)
+        Ts = check_positive("Motion.ramp", "duration", duration)
+        start = check_number("Motion.ramp", "start", start)
 
         def f(t):
             return start + (0.5 * Os * t**2 / Ts if t < Ts else Os * (t - Ts / 2))
@@ -214,7 +221,7 @@ class Revolute(Constraint):
                 f"joint {name!r}: give exactly one of b=(body, point) or ground=(x, y)"
             )
         self.b = _attach(b, name, "b") if b is not None else None
-        self.ground = None if ground is None else check_finite(name, "ground", ground).reshape(2)
+        self.ground = None if ground is None else check_vector(f"joint {name!r}", "ground", ground)
 
     def resolve(self, bodies):
         ia, pa = _body_point(bodies, self.a, self.name)
@@ -250,12 +257,16 @@ class Prismatic(Constraint):
     def __init__(self, name, a, *, origin=(0.0, 0.0), direction=(1.0, 0.0), lock_rotation=True):
         self.name = name
         self.a = _attach(a, name, "a")
-        self.origin = check_finite(name, "origin", origin).reshape(2)
-        d = check_finite(name, "direction", direction).reshape(2)
+        self.origin = check_vector(f"joint {name!r}", "origin", origin)
+        d = check_vector(f"joint {name!r}", "direction", direction)
         nd = np.linalg.norm(d)
         if nd == 0:
             raise InputError(f"joint {name!r}: direction must be non-zero, got {direction!r}")
         self.direction = d / nd
+        if not isinstance(lock_rotation, bool | np.bool_):
+            raise InputError(
+                f"joint {name!r}: lock_rotation must be True or False, got {lock_rotation!r}"
+            )
         self.lock_rotation = bool(lock_rotation)
 
     def resolve(self, bodies):

@@ -297,6 +297,31 @@ class System:
             out[:, s] = c.gamma_many(Xs, Vs, t)
         return out
 
+    def project_velocities_many(self, t, Q, V):
+        """Velocities projected onto Phi_q v + Phi_t = 0 in the mass metric, many times.
+
+        [[M, Phi_q^T], [Phi_q, 0]] [dv; mu] = [0; -(Phi_q v + Phi_t)], v + dv:
+        the smallest kinetic-energy change that satisfies the velocity
+        constraints (used for index-3 results, whose velocities IDA neither
+        error-tests nor converges: solve.py).
+
+        Returns
+        -------
+        V_projected : ndarray (T, nq)
+        drift : ndarray (T,), max |Phi_q v + Phi_t| before the projection
+        """
+        T, n = t.size, self.nq
+        M = self.mass_many(Q)
+        P = self.phi_q_many(Q)
+        r = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
+        A = np.zeros((T, n + self.nc, n + self.nc))
+        A[:, :n, :n] = M
+        A[:, :n, n:] = P.transpose(0, 2, 1)
+        A[:, n:, :n] = P
+        rhs = np.concatenate([np.zeros((T, n)), -r], axis=1)
+        dv = np.linalg.solve(A, rhs[..., None])[..., 0][:, :n]
+        return V + dv, np.abs(r).max(axis=1, initial=0.0)
+
     def outputs_many(self, t, Q, V) -> dict:
         """Index-1 accelerations and multipliers, drift and energies at many times.
 

@@ -6,6 +6,11 @@ where one exists, a fix. Nothing in flexdae prints and continues.
 
 from __future__ import annotations
 
+import difflib
+import math
+
+import numpy as np
+
 
 class FlexdaeError(Exception):
     """Base class of every error flexdae raises on purpose."""
@@ -52,27 +57,103 @@ class SolverError(FlexdaeError):
         self.t = t
 
 
-def check_positive(part: str, name: str, value) -> float:
-    """Return ``value`` as float if it is finite and > 0, else raise InputError."""
+def _scalar(part: str, name: str, value) -> float:
+    """``value`` as a float if it is a real number (not a bool, string or array)."""
+    try:
+        scalar = np.ndim(value) == 0
+    except ValueError:  # a ragged sequence
+        scalar = False
+    if isinstance(value, (bool, np.bool_, str, bytes)) or not scalar:
+        raise InputError(f"{part}: {name} must be a number, got {value!r}")
+    if isinstance(value, complex | np.complexfloating):
+        raise InputError(f"{part}: {name} must be a real number, got {value!r}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{part}: {name} must be a number, got {value!r}") from None
-    if not x == x or x in (float("inf"), float("-inf")):
+    if not math.isfinite(x):
         raise InputError(f"{part}: {name} must be finite, got {value!r}")
+    return x
+
+
+def check_number(part: str, name: str, value) -> float:
+    """Return ``value`` as float if it is a finite real number, else raise InputError."""
+    return _scalar(part, name, value)
+
+
+def check_positive(part: str, name: str, value) -> float:
+    """Return ``value`` as float if it is finite and > 0, else raise InputError.
+
+    Strings, bools and arrays are rejected (a string from the command line is
+    parsed by ``flexdae.scene`` before it gets here).
+    """
+    x = _scalar(part, name, value)
     if x <= 0.0:
         raise InputError(f"{part}: {name} must be positive, got {value!r}")
     return x
 
 
-def check_finite(part: str, name: str, value):
-    """Return ``value`` as a float ndarray if all entries are finite."""
-    import numpy as np
+def check_nonnegative(part: str, name: str, value) -> float:
+    """Return ``value`` as float if it is finite and >= 0, else raise InputError."""
+    x = _scalar(part, name, value)
+    if x < 0.0:
+        raise InputError(f"{part}: {name} must be >= 0, got {value!r}")
+    return x
 
+
+def check_int(part: str, name: str, value, minimum: int | None = None) -> int:
+    """Return ``value`` as int if it is an integer (not a bool or float) >= minimum."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise InputError(f"{part}: {name} must be an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise InputError(f"{part}: {name} must be >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_finite(part: str, name: str, value):
+    """Return ``value`` as a float ndarray if it is numeric and all entries are finite.
+
+    Strings, bools, None and mixed objects are rejected by name.
+    """
     try:
-        arr = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
     except (TypeError, ValueError):
         raise InputError(f"{part}: {name} must be numeric, got {value!r}") from None
+    if raw.dtype.kind not in "iuf":
+        raise InputError(f"{part}: {name} must be numeric, got {value!r}")
+    arr = raw.astype(float)
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{part}: {name} must be finite, got {value!r}")
     return arr
+
+
+def check_vector(part: str, name: str, value, n: int = 2) -> np.ndarray:
+    """Return ``value`` as a finite float vector of length ``n``, else raise InputError."""
+    arr = check_finite(part, name, value)
+    if arr.shape != (n,):
+        what = "(x, y)" if n == 2 else f"{n} numbers"
+        raise InputError(f"{part}: {name} must be {what}, got {value!r}")
+    return arr
+
+
+def check_choice(part: str, name: str, value, choices) -> str:
+    """Return ``value`` if it is one of ``choices``, else InputError with a did-you-mean."""
+    choices = tuple(choices)
+    if isinstance(value, str) and value in choices:
+        return value
+    hint = ""
+    if isinstance(value, str):
+        close = difflib.get_close_matches(value, choices, n=1)
+        if not close:
+            close = [c for c in choices if c.lower() == value.lower()]
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise InputError(
+        f"{part}: {name} must be one of {', '.join(map(repr, choices))}, got {value!r}{hint}"
+    )
+
+
+def check_name(part: str, value) -> str:
+    """Return ``value`` if it is a non-empty string (a name of a body, joint, force)."""
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"{part}: name must be a non-empty string, got {value!r}")
+    return value

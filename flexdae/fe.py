@@ -14,14 +14,16 @@ of node k, component c (x=0, y=1, r=2) is ``3*(k-1) + c``.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, MeshError, check_positive
+from .errors import InputError, MeshError, check_choice, check_int, check_positive
 
 COMPONENTS = {"x": 0, "u": 0, "y": 1, "v": 1, "r": 2, "rz": 2, "theta": 2}
 COMPONENT_NAMES = ("x", "y", "r")
+MAX_ELEMENTS = 2000  # dense (3n x 3n) matrices: 6003 DOFs, 288 MB each
 _DOF_RE = re.compile(r"^\s*(\d+)\s*(x|u|y|v|rz|r|theta)\s*$", re.IGNORECASE)
 
 # 4-point Gauss-Legendre rule on [0, 1]: exact for polynomials of degree 7, so
@@ -219,19 +221,29 @@ class Beam:
 
     def __post_init__(self):
         object.__setattr__(self, "length", check_positive("Beam", "length", self.length))
-        if isinstance(self.elements, bool) or not isinstance(self.elements, (int, np.integer)):
-            raise InputError(f"Beam: elements must be an integer, got {self.elements!r}")
-        if self.elements < 1:
-            raise InputError(f"Beam: elements must be >= 1, got {self.elements}")
-        if self.mass not in ("lumped", "consistent"):
-            raise InputError(f"Beam: mass must be 'lumped' or 'consistent', got {self.mass!r}")
+        elements = check_int("Beam", "elements", self.elements, minimum=1)
+        if elements > MAX_ELEMENTS:
+            raise InputError(
+                f"Beam: elements = {elements} is more than flexdae's dense FE matrices "
+                f"handle (at most {MAX_ELEMENTS}: {3 * (MAX_ELEMENTS + 1)} DOFs, "
+                f"{8 * (3 * (MAX_ELEMENTS + 1)) ** 2 / 1e6:.0f} MB per matrix); use fewer "
+                "elements (modal coordinates converge with a few tens)"
+            )
+        object.__setattr__(self, "elements", elements)
+        check_choice("Beam", "mass", self.mass, ("lumped", "consistent"))
         if not isinstance(self.section, Section):
             raise InputError(f"Beam: section must be a Section, got {self.section!r}")
         if not isinstance(self.material, Material):
             raise InputError(f"Beam: material must be a Material, got {self.material!r}")
+        if not isinstance(self.point_masses, Mapping):
+            raise InputError(
+                "Beam: point_masses must be a dict {node number: mass [kg]}, "
+                f"got {self.point_masses!r}"
+            )
         pm = {}
-        for node, m in dict(self.point_masses).items():
-            if not (isinstance(node, (int, np.integer)) and 1 <= node <= self.n_nodes):
+        for node, m in self.point_masses.items():
+            ok = isinstance(node, int | np.integer) and not isinstance(node, bool | np.bool_)
+            if not (ok and 1 <= node <= self.n_nodes):
                 raise MeshError(f"Beam: point mass at node {node!r}: nodes are 1..{self.n_nodes}")
             pm[int(node)] = check_positive("Beam", f"point_masses[{node}]", m)
         object.__setattr__(self, "point_masses", pm)

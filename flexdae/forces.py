@@ -16,7 +16,16 @@ from collections.abc import Callable
 import numpy as np
 
 from .bodies import PointKinematics, drot, rot
-from .errors import InputError, MeshError, ModelError, check_finite
+from .errors import (
+    InputError,
+    MeshError,
+    ModelError,
+    check_choice,
+    check_name,
+    check_nonnegative,
+    check_number,
+    check_vector,
+)
 
 
 class Force:
@@ -27,10 +36,31 @@ class Force:
 
 
 def _vector_fn(name, what, value) -> Callable[[float], np.ndarray]:
+    """A constant 2-vector or a function of time, checked at every call."""
+    part = f"force {name!r}"
     if callable(value):
-        return lambda t: np.asarray(value(t), dtype=float).reshape(2)
-    v = check_finite(name, what, value).reshape(2)
+
+        def fn(t):
+            out = value(t)
+            try:
+                return check_vector(part, f"{what}(t = {t:.6g})", out)
+            except InputError as e:  # the solver reports it with the time
+                raise InputError(f"{e} (the function must return (fx, fy))") from None
+
+        return fn
+    v = check_vector(part, what, value)
     return lambda t: v
+
+
+def _at(name, spec, what="at"):
+    if not (
+        isinstance(spec, tuple)
+        and len(spec) == 2
+        and isinstance(spec[0], str)
+        and not isinstance(spec[1], bool)
+    ):
+        raise InputError(f"force {name!r}: {what} must be (body_name, point), got {spec!r}")
+    return spec
 
 
 class Gravity(Force):
@@ -44,9 +74,22 @@ class Gravity(Force):
     """
 
     def __init__(self, g=(0.0, -9.81), bodies=None, name="gravity"):
-        self.name = name
-        self.g = check_finite(name, "g", g).reshape(2)
-        self.bodies = bodies
+        self.name = check_name("Gravity", name)
+        if np.ndim(g) == 0 and not isinstance(g, str):
+            raise InputError(
+                f"force {name!r}: g must be a vector (gx, gy) [m/s^2], got {g!r}; "
+                f"e.g. (0, -{abs(check_number(f'force {name!r}', 'g', g)):g}) for gravity along -Y"
+            )
+        self.g = check_vector(f"force {name!r}", "g", g)
+        if isinstance(bodies, str):
+            bodies = [bodies]
+        if bodies is not None and not (
+            isinstance(bodies, list | tuple) and all(isinstance(b, str) for b in bodies)
+        ):
+            raise InputError(
+                f"force {name!r}: bodies must be a list of body names or None (all), got {bodies!r}"
+            )
+        self.bodies = None if bodies is None else list(bodies)
 
     def resolve(self, bodies):
         names = list(bodies) if self.bodies is None else list(self.bodies)
@@ -105,18 +148,18 @@ class PointForce(Force):
     at : (body_name, point)
     force : (fx, fy) or callable t -> (fx, fy)
         [N]. In the global frame, or the body frame with ``frame="body"``.
+        A constant global force is conservative: it has the potential
+        V = -f . r_P (included in ``Results.energy["potential"]``); the others
+        do work, which ``flexdae.energy.energy_balance`` integrates.
     frame : {"global", "body"}
     """
 
     def __init__(self, name, at, force, *, frame="global"):
-        self.name = name
-        if not (isinstance(at, tuple) and len(at) == 2):
-            raise InputError(f"force {name!r}: at must be (body_name, point), got {at!r}")
-        self.at = at
+        self.name = check_name("PointForce", name)
+        self.at = _at(name, at)
         self.force = _vector_fn(name, "force", force)
-        if frame not in ("global", "body"):
-            raise InputError(f"force {name!r}: frame must be 'global' or 'body', got {frame!r}")
-        self.frame = frame
+        self.constant = not callable(force)
+        self.frame = check_choice(f"force {name!r}", "frame", frame, ("global", "body"))
 
     def resolve(self, bodies):
         if self.at[0] not in bodies:
@@ -128,7 +171,8 @@ class PointForce(Force):
             op = body.point(self.at[1])
         except (ModelError, MeshError) as e:  # name the force, keep the error type
             raise type(e)(f"force {self.name!r}: {e}") from None
-        return _PointForce(self.name, i, PointKinematics(op), self.force, self.frame == "body")
+        cls = _ConstantPointForce if self.constant and self.frame == "global" else _PointForce
+        return cls(self.name, i, PointKinematics(op), self.force, self.frame == "body")
 
 
 class _PointForce:
@@ -150,6 +194,13 @@ class _PointForce:
         if self.body_frame:
             Jx[:, 2] += self.kin.jac(x).T @ (drot(x[2]) @ self.fn(t))
         return {(self.i, self.i): (Jx, None)}
+
+
+class _ConstantPointForce(_PointForce):
+    """A constant force in the global frame: conservative, V = -f . r_P(x)."""
+
+    def potential(self, xs):
+        return -float(self.fn(0.0) @ self.kin.value(xs[self.i]))
 
 
 def _copy_coords(arr):
@@ -183,20 +234,17 @@ class SpringDamper(Force):
     def __init__(
         self, name, a, b=None, *, ground=None, stiffness=0.0, damping=0.0, free_length=None
     ):
-        self.name, self.a, self.b = name, a, b
-        self.ground = None if ground is None else check_finite(name, "ground", ground).reshape(2)
+        self.name = check_name("SpringDamper", name)
+        part = f"force {name!r}"
+        self.a = _at(name, a, "a")
+        self.b = None if b is None else _at(name, b, "b")
         if (b is None) == (ground is None):
-            raise InputError(
-                f"force {name!r}: give exactly one of b=(body, point) or ground=(x, y)"
-            )
-        self.k = float(check_finite(name, "stiffness", stiffness))
-        self.c = float(check_finite(name, "damping", damping))
-        if self.k < 0 or self.c < 0:
-            raise InputError(
-                f"force {name!r}: stiffness and damping must be >= 0, got {self.k}, {self.c}"
-            )
+            raise InputError(f"{part}: give exactly one of b=(body, point) or ground=(x, y)")
+        self.ground = None if ground is None else check_vector(part, "ground", ground)
+        self.k = check_nonnegative(part, "stiffness", stiffness)
+        self.c = check_nonnegative(part, "damping", damping)
         self.l0 = (
-            None if free_length is None else float(check_finite(name, "free_length", free_length))
+            None if free_length is None else check_nonnegative(part, "free_length", free_length)
         )
 
     def resolve(self, bodies):
@@ -297,12 +345,15 @@ class TorsionalSpringDamper(Force):
     def __init__(
         self, name, a: str, b: str | None = None, *, stiffness=0.0, damping=0.0, angle0=0.0
     ):
-        self.name, self.a, self.b = name, a, b
-        self.k = float(check_finite(name, "stiffness", stiffness))
-        self.c = float(check_finite(name, "damping", damping))
-        self.angle0 = float(check_finite(name, "angle0", angle0))
-        if self.k < 0 or self.c < 0:
-            raise InputError(f"force {name!r}: stiffness and damping must be >= 0")
+        self.name = check_name("TorsionalSpringDamper", name)
+        part = f"force {name!r}"
+        for what, body in (("a", a), ("b", b)):
+            if not (isinstance(body, str) or (what == "b" and body is None)):
+                raise InputError(f"{part}: {what} must be a body name, got {body!r}")
+        self.a, self.b = a, b
+        self.k = check_nonnegative(part, "stiffness", stiffness)
+        self.c = check_nonnegative(part, "damping", damping)
+        self.angle0 = check_number(part, "angle0", angle0)
 
     def resolve(self, bodies):
         idx = []

@@ -47,8 +47,11 @@ def check_rank(system, q, t0):
             partners = [names[kept[k]] for k in np.flatnonzero(np.abs(coef) > 1e-8)]
             raise ConstraintError(
                 f"redundant constraints at t = {t0:g}: row {names[i]} is a combination of "
-                f"{', '.join(partners)} (Phi_q is rank deficient). Remove one of these "
-                "joints or free a direction (e.g. use a prismatic joint without rotation lock)"
+                f"{', '.join(partners)} (Phi_q is rank deficient). Either the model has a "
+                "redundant joint (remove one of these joints or free a direction, e.g. a "
+                "prismatic joint without rotation lock) or this configuration is singular "
+                "(a dead-centre or toggle position, e.g. a crank as long as the rod at "
+                "90 degrees): start from another configuration"
             )
         kept.append(i)
 

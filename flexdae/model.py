@@ -83,6 +83,8 @@ class Model:
     """
 
     def __init__(self, name: str = "model"):
+        if not isinstance(name, str) or not name.strip():
+            raise InputError(f"Model: name must be a non-empty string, got {name!r}")
         self.name = name
         self.bodies: list[Body] = []
         self.constraints: list[Constraint] = []

@@ -30,6 +30,7 @@ DOF of the i-th static mode is the i-th entry of ``attach_dofs`` /
 
 from __future__ import annotations
 
+import difflib
 import re
 from dataclasses import dataclass
 
@@ -63,14 +64,55 @@ def reference_dofs(beam: Beam, conditions) -> tuple[int, ...]:
         elif conditions == CANTILEVER:
             conditions = ["1x", "1y", "1r"]
         else:
+            close = difflib.get_close_matches(conditions, [SIMPLY_SUPPORTED, CANTILEVER], n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ModeSetError(
-                f"reference conditions {conditions!r}: use 'simply-supported', "
-                "'cantilever' or a list of DOF names like ['1x', '1y', '5y']"
+                f"reference conditions {conditions!r}{hint}: use 'simply-supported', "
+                f"'cantilever' or a list of DOF names like ['1x', '1y', '{n}y']"
             )
+    if not isinstance(conditions, list | tuple):
+        raise ModeSetError(
+            f"reference conditions {conditions!r}: use 'simply-supported', "
+            f"'cantilever' or a list of DOF names like ['1x', '1y', '{n}y']"
+        )
     dofs = tuple(sorted({beam.dof(c) for c in conditions}))
     if len(dofs) != len(list(conditions)):
         raise ModeSetError(f"reference conditions {list(conditions)} repeat a DOF")
     return dofs
+
+
+def check_restrained(beam: Beam, fixed) -> None:
+    """Raise ModeSetError unless the held DOFs remove the beam's rigid motion.
+
+    A floating frame already describes the body's rigid motion, so its
+    deformation basis must not contain any: the three planar rigid-body
+    motions (x, y translation, rotation about node 1: u_y = x theta, r = theta)
+    restricted to the held DOFs must have rank 3. Otherwise the body's mass
+    matrix is singular (a normal mode of zero frequency duplicates a frame
+    coordinate) and static modes do not exist.
+    """
+    x = beam.x
+    R = np.zeros((beam.ndof, 3))
+    R[0::3, 0] = 1.0
+    R[1::3, 1] = 1.0
+    R[1::3, 2] = x / beam.length
+    R[2::3, 2] = 1.0 / beam.length
+    held = list(fixed)
+    rank = np.linalg.matrix_rank(R[held], tol=1e-9) if held else 0
+    if rank < 3:
+        free = [
+            name
+            for name, col in (("x translation", 0), ("y translation", 1), ("rotation", 2))
+            if not held or np.abs(R[held][:, col]).max() == 0
+        ]
+        what = ", ".join(free) if free else "a combination of translation and rotation"
+        names = ", ".join(dof_name(d) for d in held) or "none"
+        raise ModeSetError(
+            f"reference conditions ({names}) leave the beam free to move as a rigid body "
+            f"({what}); the body frame already carries that motion, so the mode set would "
+            "be singular. Hold at least 3 DOFs that fix it, e.g. 'simply-supported' "
+            f"(1x, 1y, {beam.n_nodes}y) or 'cantilever' (1x, 1y, 1r)"
+        )
 
 
 @dataclass(frozen=True)
@@ -379,7 +421,15 @@ def parse_set(spec: str) -> list[tuple[str, int, list[str]]]:
 def _pick(dofs, default, count, kind, spec):
     if dofs:
         return dofs
-    default = [default] if isinstance(default, str) else list(default)
+    if isinstance(default, str | int | np.integer):
+        default = [default]
+    elif isinstance(default, list | tuple):
+        default = list(default)
+    else:
+        raise ModeSetError(
+            f"mode set {spec!r}: the DOFs of the {kind} modes must be a list of DOF names "
+            f"like ['2y'], got {default!r}"
+        )
     if len(default) < count:
         raise ModeSetError(
             f"mode set {spec!r}: {count} {kind} modes need {count} DOFs, but only "
@@ -414,8 +464,11 @@ def mode_set(
         Unparseable set, too many modes, a static mode on a held DOF, a free
         (singular) beam for static modes, or dependent/duplicate shapes.
     """
+    if not isinstance(beam, Beam):
+        raise ModeSetError(f"mode_set: beam must be a flexdae.Beam, got {beam!r}")
     tokens = parse_set(spec)
     fixed = reference_dofs(beam, reference)
+    check_restrained(beam, fixed)
     p = _Problem(beam, fixed)
     if tokens[0][0] == "Nodal":
         T = condensation_basis(p.K, p.M) if beam.mass == "lumped" else np.eye(p.free.size)
@@ -526,8 +579,24 @@ def craig_bampton(beam: Beam, interface, n_normal: int, *, reference=SIMPLY_SUPP
     The normal modes are computed with the reference DOFs *and* the interface
     DOFs held; one constraint mode per interface DOF (Craig & Bampton 1968).
     """
+    if not isinstance(beam, Beam):
+        raise ModeSetError(f"craig_bampton: beam must be a flexdae.Beam, got {beam!r}")
+    if isinstance(interface, str) or not isinstance(interface, list | tuple) or not interface:
+        raise ModeSetError(
+            f"craig_bampton: interface must be a non-empty list of DOF names like ['5x'], "
+            f"got {interface!r}"
+        )
+    if (
+        isinstance(n_normal, bool | np.bool_)
+        or not isinstance(n_normal, int | np.integer)
+        or n_normal < 0
+    ):
+        raise ModeSetError(f"craig_bampton: n_normal must be an integer >= 0, got {n_normal!r}")
     fixed = reference_dofs(beam, reference)
+    check_restrained(beam, fixed)
     idx = [beam.dof(d) for d in interface]
+    if len(set(idx)) != len(idx):
+        raise ModeSetError(f"craig_bampton: interface {list(interface)} repeats a DOF")
     p_fixed = _Problem(beam, tuple(sorted(set(fixed) | set(idx))))
     Phi, _ = _normal_modes(p_fixed, n_normal)
     p = _Problem(beam, fixed)

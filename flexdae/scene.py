@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+
+import numpy as np
 
 from .errors import InputError
 
@@ -40,18 +43,26 @@ class Parameter:
                     f"[{self.unit}]\n{describe_table(case)}"
                 ) from None
         if kind is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool | np.bool_) or not isinstance(
+                value, int | float | np.integer | np.floating
+            ):
                 raise InputError(f"{case}: parameter {name} must be a number, got {value!r}")
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:  # an int beyond the float range
+                value = math.inf
             if not math.isfinite(value):
                 raise InputError(f"{case}: parameter {name} must be finite, got {value!r}")
         elif kind is int:
-            if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
                 raise InputError(f"{case}: parameter {name} must be an integer, got {value!r}")
+            value = int(value)
         elif kind is str and not isinstance(value, str):
             raise InputError(f"{case}: parameter {name} must be a string, got {value!r}")
-        elif kind is bool and not isinstance(value, bool):
-            raise InputError(f"{case}: parameter {name} must be true/false, got {value!r}")
+        elif kind is bool:
+            if not isinstance(value, bool | np.bool_):
+                raise InputError(f"{case}: parameter {name} must be true/false, got {value!r}")
+            value = bool(value)
         return value
 
 
@@ -73,8 +84,14 @@ def describe_table(case: str) -> str:
 def resolve(params: dict, given: dict, case: str) -> dict:
     """Defaults overridden by ``given``; unknown names and bad values raise InputError."""
     _TABLES[case] = params
+    if not isinstance(given, Mapping):
+        raise InputError(f"{case}: parameters must be a mapping name -> value, got {given!r}")
     out = {k: p.default for k, p in params.items()}
     for k, v in given.items():
+        if not isinstance(k, str):
+            raise InputError(
+                f"{case}: parameter names are strings, got {k!r}\n{describe_table(case)}"
+            )
         if k not in params:
             close = difflib.get_close_matches(k, list(params), n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""

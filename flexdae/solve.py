@@ -10,9 +10,13 @@ takes them out with a huge per-variable absolute tolerance (``EXCLUDED``):
 The excluded variables also leave IDA's Newton convergence test, so the lam
 IDA integrates is not converged: the multipliers reported in Results are
 recomputed at every output time from the index-1 system at the integrated
-(q, v). IDA's internal difference-quotient Jacobian perturbs each variable by
-about its atol, which the huge atol would ruin, so flexdae always gives IDA
-its analytic Jacobian (``dae.System.make_jacobian``).
+(q, v). In index 3 the velocities are not converged either: Results hold
+them projected onto Phi_q v + Phi_t = 0 (mass metric) before that, and
+``drift["velocity"]`` the violation of the integrated ones (measured on the
+slider-crank at 300 rpm: up to 10.7 m/s; the x reaction, 18 % off GGL
+before the projection, within 3 % after). IDA's internal difference-quotient
+Jacobian perturbs each variable by about its atol, which the huge atol would
+ruin, so flexdae always gives IDA its analytic Jacobian (``dae.System.make_jacobian``).
 
 Jacobian (option ``jacobian``): ``"analytic"`` (default) is flexdae's
 analytic Jacobian; ``"dq"`` is scikit-sundae's column-grouped difference
@@ -55,7 +59,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dae import BACKENDS, FORMULATIONS, System
-from .errors import InputError, SolverError
+from .errors import (
+    InputError,
+    SolverError,
+    check_finite,
+    check_int,
+    check_nonnegative,
+    check_number,
+    check_positive,
+)
 from .initial import consistent_state
 from .model import Model
 from .results import BodyInfo, Results
@@ -82,7 +94,7 @@ _OPTIONS = {
     "linsolver": "auto",
     "jacobian": "analytic",
     "backend": "auto",
-    "divergence_bound": 1.0,
+    "divergence_bound": 0.5,
     "progress": None,
 }
 
@@ -110,7 +122,52 @@ def _check_options(options):
         raise InputError(f"simulate: backend must be one of {BACKENDS}, got {opts['backend']!r}")
     if opts["jacobian"] not in JACOBIANS:
         raise InputError(f"simulate: jacobian must be one of {JACOBIANS}, got {opts['jacobian']!r}")
+    check_int("simulate", "max_num_steps", opts["max_num_steps"], minimum=1)
+    check_int("simulate", "max_order", opts["max_order"], minimum=1)
+    if opts["max_order"] > 5:
+        raise InputError(f"simulate: max_order must be 1..5 (BDF), got {opts['max_order']!r}")
+    check_nonnegative("simulate", "first_step", opts["first_step"])
+    check_nonnegative("simulate", "max_step", opts["max_step"])
+    check_positive("simulate", "divergence_bound", opts["divergence_bound"])
+    if opts["progress"] is not None and not callable(opts["progress"]):
+        raise InputError(
+            f"simulate: progress must be a callable(t) or None, got {opts['progress']!r}"
+        )
     return opts
+
+
+def _output_times(opts, t0: float, t_end: float) -> np.ndarray:
+    """The output grid: t0, t0 + dt, ..., and t_end itself (a shorter last interval)."""
+    if opts["t_out"] is not None:
+        try:
+            t_out = np.asarray(opts["t_out"], dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError(f"simulate: t_out must be numbers, got {opts['t_out']!r}") from None
+        if t_out.size < 2 or not np.all(np.isfinite(t_out)) or np.any(np.diff(t_out) <= 0):
+            raise InputError(
+                "simulate: t_out must be at least two finite, strictly increasing times, "
+                f"got {opts['t_out']!r}"
+            )
+        if t_out[0] != t0 or abs(t_out[-1] - t_end) > 1e-12 * max(1.0, abs(t_end)):
+            raise InputError(
+                f"simulate: t_out must run from t0 = {t0} to t_end = {t_end}, got "
+                f"{t_out[0]} .. {t_out[-1]}"
+            )
+        return t_out
+    span = t_end - t0
+    dt = opts["dt_out"]
+    if dt is None:
+        dt = span / 1000
+    dt = check_positive("simulate", "dt_out", dt)
+    if dt > span * (1 + 1e-12):
+        raise InputError(
+            f"simulate: dt_out = {dt!r} is longer than the simulated span {span:g} s "
+            "(t_end - t0): nothing would be output but the start"
+        )
+    n = max(1, int(np.ceil(span / dt * (1 - 1e-12))))
+    t_out = t0 + dt * np.arange(n + 1)
+    t_out[-1] = t_end
+    return t_out
 
 
 def length_scale(model: Model) -> float:
@@ -168,7 +225,8 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     max_num_steps, first_step, max_step, max_order : IDA options.
     divergence_bound : float
         Stop with a SolverError when a flexible body's largest nodal
-        deflection exceeds this fraction of its length (default 1.0).
+        deflection exceeds this fraction of its length (default 0.5: far past
+        the range of a linear elastic model, and of the von Karman strain).
     progress : callable(t) or None
         Called at each output time.
 
@@ -186,22 +244,13 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     import sksundae as sun
 
     opts = _check_options(options)
-    t0 = float(opts["t0"])
-    try:
-        t_end = float(t_end)
-    except (TypeError, ValueError):
-        raise InputError(f"simulate: t_end must be a number, got {t_end!r}") from None
+    t0 = check_number("simulate", "t0", opts["t0"])
+    if isinstance(t_end, bool) or not isinstance(t_end, int | float | np.integer | np.floating):
+        raise InputError(f"simulate: t_end must be a number, got {t_end!r}")
+    t_end = float(t_end)
     if not np.isfinite(t_end) or t_end <= t0:
         raise InputError(f"simulate: t_end must be finite and > t0 = {t0}, got {t_end!r}")
-    if opts["t_out"] is not None:
-        t_out = np.asarray(opts["t_out"], float)
-    else:
-        dt = opts["dt_out"] or (t_end - t0) / 1000
-        if not dt > 0:
-            raise InputError(f"simulate: dt_out must be positive, got {dt!r}")
-        n = int(round((t_end - t0) / dt))
-        t_out = t0 + dt * np.arange(n + 1)
-        t_out[-1] = min(t_out[-1], t_end)
+    t_out = _output_times(opts, t0, t_end)
     formulation = opts["formulation"]
 
     t_build = time.perf_counter()
@@ -216,11 +265,16 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     L = system.layout
     y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
     yp0[L.q()], yp0[L.v()] = v, a
-    atol = (
-        opts["atol"]
-        if opts["atol"] is not None
-        else tolerances(system, q, v, opts["rtol"], formulation)
-    )
+    if opts["atol"] is not None:
+        atol = np.asarray(check_finite("simulate", "atol", opts["atol"]), float).reshape(-1)
+        if atol.size not in (1, N) or np.any(atol <= 0):
+            raise InputError(
+                f"simulate: atol must be positive, a scalar or one per DAE variable ({N}), "
+                f"got {atol.size} values"
+            )
+        atol = np.broadcast_to(atol, (N,)).copy()
+    else:
+        atol = tolerances(system, q, v, opts["rtol"], formulation)
 
     counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
@@ -430,11 +484,20 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
     lam = np.empty((T, system.nc))
     dpos, dvel = np.empty(T), np.empty(T)
     energy = {"kinetic": np.empty(T), "strain": np.empty(T), "potential": np.empty(T)}
+    if formulation == "index3":
+        v = v.copy()
     for k0 in range(0, T, _CHUNK):  # chunks bound the (T, n, n) temporaries
         k1 = min(T, k0 + _CHUNK)
+        drift_v = None
+        if formulation == "index3":
+            # IDA neither error-tests nor converges index-3 velocities (module
+            # docstring): measured up to 10 m/s off Phi_q v = -Phi_t on the
+            # slider-crank at 300 rpm. Report them projected; keep the drift.
+            v[k0:k1], drift_v = system.project_velocities_many(t[k0:k1], q[k0:k1], v[k0:k1])
         o = system.outputs_many(t[k0:k1], q[k0:k1], v[k0:k1])
         a[k0:k1], lam[k0:k1] = o["a"], o["lam"]
-        dpos[k0:k1], dvel[k0:k1] = o["drift_position"], o["drift_velocity"]
+        dpos[k0:k1] = o["drift_position"]
+        dvel[k0:k1] = o["drift_velocity"] if drift_v is None else drift_v
         for key in energy:
             energy[key][k0:k1] = o[key]
     bodies = {}

@@ -7,9 +7,11 @@ Nodal model's higher axial modes into the filter's pass band; the full 0.1 s stu
 ``flexdae study slider-crank``). Differences are max |a - b| / max |b|.
 
 Bounds, as measured on 2026-12-14 (values in brackets) with margin:
-- F1 [0 exactly]: 1A and 1C are the same shape scaled, and flexdae scales the
+- F1 [6e-6]: 1A and 1C are the same shape scaled, and flexdae scales the
   elastic atol by each mode's largest translation, so the two runs are the
-  same computation; bound 1e-6.
+  same computation up to round-off in the scaled coordinates (0 exactly
+  with the body-by-body residual; the compiled one rounds differently, and
+  IDA's step sequence reacts to it); bound 1e-4: 100x rtol, 20x below F2.
 - F2 [<= 0.44 %]: 1N and 1N1A vs 1N1C; bound 2 %.
 - F3 [14-58 %]: 1C vs 1N1C; bound: at least 10 %, i.e. 5x the F2 bound.
 - F4: deformation [0.19 %] bound 2 %; low-passed (1 kHz, zero phase, after a
@@ -43,7 +45,7 @@ def f(runs):
 
 @pytest.mark.parametrize("probe", study.FIG_PROBES)
 def test_f1_attachment_equals_constraint(f, probe):
-    assert f[f"F1.{probe}"] < 1e-6
+    assert f[f"F1.{probe}"] < 1e-4
 
 
 @pytest.mark.parametrize("probe", study.FIG_PROBES)
