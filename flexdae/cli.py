@@ -1,4 +1,4 @@
-"""Command line: ``flexdae run | modes | study | animate | plot | workprecision``.
+"""Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress``.
 
 The CLI is the only place that prints. It sets single-threaded BLAS for the
 small systems flexdae solves (threads spinning on 2 cores made small solves
@@ -190,11 +190,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", default="out/study")
     s.add_argument("--quick", action="store_true", help="shorter runs (CI)")
     s.set_defaults(func=cmd_study)
+    from .cli_stress import add_stress_command
     from .cli_viz import add_export_commands
     from .cli_wp import add_workprecision_command
 
     add_export_commands(sub)
     add_workprecision_command(sub)
+    add_stress_command(sub)
     return ap
 
 

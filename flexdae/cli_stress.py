@@ -1,0 +1,111 @@
+"""``flexdae stress``: the command-line side of ``flexdae.stress``.
+
+``flexdae.cli.build_parser`` calls ``add_stress_command(subparsers)``.
+
+Examples::
+
+    flexdae stress --quick --jobs 2 --out out/stress-quick     # CI: about a minute
+    flexdae stress --jobs 2 --out out/stress                   # every sweep (--full)
+    flexdae stress slider_crank --sweep tolerance,singular --formulation ggl
+    flexdae stress spin_up_beam --timeout 120
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["add_stress_command", "cmd_stress"]
+
+
+def _list(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    if not items:
+        raise InputError(f"{text!r}: give a comma-separated list")
+    return items
+
+
+def cmd_stress(args) -> None:
+    from .cli import parse_sets
+    from .stress import CASES, stress
+
+    if args.quick and args.full:
+        raise InputError("--quick and --full exclude each other")
+    cases = [c.replace("-", "_") for c in (args.cases or ["slider_crank", "spin_up_beam"])]
+    unknown = [c for c in cases if c not in CASES]
+    if unknown:
+        raise InputError(f"stress: no sweeps for case {unknown[0]!r} (cases: {sorted(CASES)})")
+    base = parse_sets(args.set) or None
+
+    def progress(rec):
+        tail = ""
+        if rec["status"] != "ok":
+            msg = (rec.get("message") or "").strip().splitlines()
+            tail = f": {msg[0][:160]}" if msg else ""
+        print(
+            f"[{rec['done']}/{rec['total']}] {rec['case']} {rec['sweep']} {rec['label']} "
+            f"{rec['formulation']}: {rec['status']} ({rec.get('wall_time', float('nan')):.2f} s)"
+            f"{tail}",
+            flush=True,
+        )
+
+    st = stress(
+        cases,
+        quick=args.quick,
+        sweeps=_list(args.sweep),
+        formulations=_list(args.formulation) or ("ggl", "index3"),
+        jobs=args.jobs,
+        timeout=args.timeout,
+        base=base,
+        progress=progress,
+    )
+    paths = st.write(Path(args.out))
+    print()
+    for note in st.notes:
+        print(f"note: {note}")
+    counts = ", ".join(f"{k} {v}" for k, v in st.by_status().items() if v)
+    print(f"{len(st.records)} points in {st.elapsed:.1f} s ({args.jobs} jobs): {counts}")
+    bad = st.unclean()
+    if bad:
+        print(f"{len(bad)} points did not end cleanly (see {paths['md']}):")
+        for r in bad:
+            print(f"  {r['case']} {r['sweep']} {r['label']} {r['formulation']}: {r['status']}")
+    png = paths["png"].name if paths["png"] else "no heat map (matplotlib missing)"
+    print(f"wrote {paths['csv']}, {paths['md']}, {png}")
+
+
+def add_stress_command(subparsers) -> None:
+    """Register ``stress`` on an argparse subparsers object."""
+    s = subparsers.add_parser(
+        "stress",
+        help="sweeps of stiffness, speed, mesh, modes, end time, tolerance, singular cases",
+        description=(
+            "Run the cases over one-at-a-time sweeps (both formulations), each point in a "
+            "worker process with a wall-time limit, and record for each: status (ok, "
+            "solver-error, rejected, unbounded, unclean, timeout, crashed), error message, "
+            "wall time, steps, constraint drift, energy balance error and deflection. Writes "
+            "stress.csv, stress.md and the heat map stress.png."
+        ),
+    )
+    s.add_argument(
+        "cases", nargs="*", help="slider_crank, spin_up_beam (default both; missing ones skipped)"
+    )
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true", help="a few points per sweep, short runs (CI)")
+    g.add_argument("--full", action="store_true", help="every sweep point (the default)")
+    s.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel worker processes")
+    s.add_argument(
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="wall-time limit per point [s] (default 60 with --quick, else 300)",
+    )
+    s.add_argument("--sweep", metavar="LIST", help="only these sweeps, e.g. tolerance,singular")
+    s.add_argument("--formulation", metavar="LIST", help="e.g. ggl (default ggl,index3)")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter of every point")
+    s.add_argument("--out", metavar="DIR", default="out/stress")
+    s.set_defaults(func=cmd_stress)
