@@ -61,11 +61,17 @@ PARAMETERS = {
     "constraint_dof": Parameter("load", "-", "DOF of the constraint modes ('load': as attach_dof)"),
     "youngs_modulus": Parameter(2.0e11, "Pa", "Young's modulus of the rod"),
     "crank_angle0": Parameter(0.0, "rad", "initial crank angle (0: crank along +X)"),
+    "crank_length": Parameter(
+        CRANK_LENGTH, "m", "crank length (= rod length: the mechanism passes a singular position)"
+    ),
     "t_end": Parameter(0.1, "s", "end time (0.1 s = 4 revolutions at 2400 rpm)"),
     "dt_out": Parameter(1e-5, "s", "output interval"),
     "formulation": Parameter("ggl", "-", "DAE form: ggl (stabilized index 2) or index3"),
     "rtol": Parameter(1e-6, "-", "relative tolerance (atol scaled from it per variable type)"),
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
+    "geometric_stiffening": Parameter(
+        False, "-", "von Karman axial strain in the rod (false: the paper's linear rod)"
+    ),
 }
 
 # Drawing of the rigid parts for export and animation (body-frame polylines [m]).
@@ -81,6 +87,7 @@ PROBES = ("mid_y_local", "reaction_x_local", "reaction_y_local", "slider_x", "cr
 def build(**params) -> fd.Model:
     """The slider-crank model for the given parameters (defaults: PARAMETERS)."""
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
+    _check_run_parameters(p)
     omega = p["rpm"] * 2 * np.pi / 60
     sec = fd.Section.circle(ROD_DIAMETER)
     rho = ROD_MASS / (ROD_LENGTH * sec.area)
@@ -102,8 +109,8 @@ def build(**params) -> fd.Model:
         constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
     )
     # initial geometry: crank at crank_angle0, rod tip on the X axis
-    a0 = p["crank_angle0"]
-    crank_tip = CRANK_LENGTH * np.array([np.cos(a0), np.sin(a0)])
+    a0, Lc = p["crank_angle0"], p["crank_length"]
+    crank_tip = Lc * np.array([np.cos(a0), np.sin(a0)])
     if abs(crank_tip[1]) > ROD_LENGTH:
         raise fd.InputError(
             f"slider_crank: crank_angle0 = {a0} puts the crank tip farther from the axis "
@@ -117,11 +124,17 @@ def build(**params) -> fd.Model:
             "crank",
             CRANK_MASS,
             CRANK_INERTIA,
-            points={"O": (-CRANK_LENGTH / 2, 0.0), "A": (CRANK_LENGTH / 2, 0.0)},
+            points={"O": (-Lc / 2, 0.0), "A": (Lc / 2, 0.0)},
             position=crank_tip / 2,
             angle=a0,
         ),
-        fd.FlexibleBody("rod", modes, position=crank_tip, angle=rod_angle),
+        fd.FlexibleBody(
+            "rod",
+            modes,
+            geometric_stiffening=p["geometric_stiffening"],
+            position=crank_tip,
+            angle=rod_angle,
+        ),
         fd.RigidBody("slider", SLIDER_MASS, SLIDER_INERTIA, position=(slider_x, 0.0)),
         fd.Revolute("O", ("crank", "O"), ground=(0.0, 0.0)),
         fd.Revolute("A", ("crank", "A"), ("rod", 1)),
@@ -131,6 +144,28 @@ def build(**params) -> fd.Model:
         fd.PointForce("load", ("rod", load_node), (0.0, -3 * ROD_MASS * GRAVITY)),
     )
     return model
+
+
+def _check_run_parameters(p: dict) -> None:
+    """Reject non-physical values by name before anything is built or integrated."""
+    part = "slider_crank"
+    for name in ("t_end", "dt_out", "rtol", "crank_length"):
+        fd.errors.check_positive(part, name, p[name])
+    if p["dt_out"] > p["t_end"]:
+        raise fd.InputError(f"{part}: dt_out = {p['dt_out']} is longer than t_end = {p['t_end']}")
+    if p["t_end"] / p["dt_out"] > 1e7:
+        raise fd.InputError(
+            f"{part}: t_end / dt_out = {p['t_end'] / p['dt_out']:.3g} output times is more "
+            "than 1e7; raise dt_out"
+        )
+    if p["crank_length"] > ROD_LENGTH:
+        raise fd.InputError(
+            f"{part}: crank_length = {p['crank_length']} m is longer than the rod "
+            f"({ROD_LENGTH} m): the crank cannot turn a full revolution"
+        )
+    fd.errors.check_choice(part, "formulation", p["formulation"], ("ggl", "index3"))
+    fd.errors.check_choice(part, "initial", p["initial"], ("undeformed", "quasi-static"))
+    fd.errors.check_choice(part, "mass", p["mass"], ("lumped", "consistent"))
 
 
 def probes(results: fd.Results) -> dict:
