@@ -65,11 +65,14 @@ class Results:
     joints : dict[str, dict]
         ``{"slice": slice, "bodies": {body: {"force": (T, 2), "moment": (T,)}}}``.
     drift : dict[str, ndarray]
-        ``position``: max |Phi| [m or rad]; ``velocity``: max |Phi_q v + Phi_t|.
+        ``position``: max |Phi| [m or rad]; ``velocity``: max |Phi_q v + Phi_t|
+        of the integrated velocities (index 3: before their projection, solve.py).
     energy : dict[str, ndarray]
         ``kinetic``, ``strain``, ``potential`` [J].
     stats : dict
-        steps, residual_calls, jacobian_calls, wall_time [s], last_step [s], ...
+        steps (step attempts, rejected ones included), residual_calls,
+        jacobian_calls, wall_time [s] (the integration), build_time, post_time,
+        last_step [s], backend, linsolver, ...
     options : dict
         The options of the run.
     """
