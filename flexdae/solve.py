@@ -30,10 +30,10 @@ measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
 nonzeros of the analytic Jacobian at three random states: structural zeros
 are exact zeros of every term.
 
-Residual (option ``backend``, ``dae.BACKENDS``): ``"auto"`` takes the
-numba-compiled residual when numba is installed, else the vectorized numpy
-one; the Jacobian is the vectorized analytic one. All are tested equal to
-the body-by-body reference to 1e-12.
+Residual and Jacobian (option ``backend``, ``dae.BACKENDS``): ``"auto"``
+takes the numba-compiled ones when numba is installed, else the vectorized
+numpy ones (``kernel``); ``"reference"`` the body-by-body equations of
+``dae``. All are tested equal to the reference to 1e-12.
 
 Other IDA options keep SUNDIALS' defaults: max_order 5 (measured on the
 4-element Nodal rod, GGL, rtol 1e-6: orders 3 and 2 took 5.2x and 0.7x the
