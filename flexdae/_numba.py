@@ -24,6 +24,7 @@ The tests check both against the reference to 1e-12.
 
 from __future__ import annotations
 
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -109,6 +110,45 @@ def _elastic(y, yp, nq, s, m):  # pragma: no cover - compiled
     return y[s + 3 : s + 3 + m], y[nq + s + 3 : nq + s + 3 + m], yp[nq + s + 3 : nq + s + 3 + m]
 
 
+def _frame_rotations(y, qs):  # pragma: no cover - compiled
+    """e^{i theta} of every body frame, (nb,) complex."""
+    e = np.empty(qs.size, dtype=np.complex128)
+    for b in range(qs.size):
+        th = y[qs[b] + 2]
+        e[b] = np.cos(th) + 1j * np.sin(th)
+    return e
+
+
+def _point_vectors(y, nq, e, qs, ms, foff, pb, s0, Ec):  # pragma: no cover - compiled
+    """A s_k (rotated body-frame position) and E_k v_f (body-frame elastic velocity)
+    of every point, each (npt,) complex."""
+    npt = pb.size
+    sp = np.empty(npt, dtype=np.complex128)
+    ev = np.empty(npt, dtype=np.complex128)
+    for k in range(npt):
+        b = pb[k]
+        s, m, f0 = qs[b], ms[b], foff[b]
+        acc = s0[k]
+        accv = 0j
+        for j in range(m):
+            acc += Ec[k, f0 + j] * y[s + 3 + j]
+            accv += Ec[k, f0 + j] * y[nq + s + 3 + j]
+        sp[k] = e[b] * acc
+        ev[k] = accv
+    return sp, ev
+
+
+def _constraint_weights(y, nq, nc, Lr, Lc, Lv, nprim, ggl):  # pragma: no cover - compiled
+    """L^T lam and (GGL) L^T mu: the weights of the primitives, each (nprim,)."""
+    wl = np.zeros(nprim)
+    wm = np.zeros(nprim)
+    for i in range(Lr.size):
+        wl[Lc[i]] += Lv[i] * y[2 * nq + Lr[i]]
+        if ggl:
+            wm[Lc[i]] += Lv[i] * y[2 * nq + nc + Lr[i]]
+    return wl, wm
+
+
 def _residual(y, yp, out, ggl, f_t, df_t, Wf, ints, reals, cplx):  # pragma: no cover - compiled
     (
         nq,
@@ -139,10 +179,7 @@ def _residual(y, yp, out, ggl, f_t, df_t, Wf, ints, reals, cplx):  # pragma: no 
     nb = qs.size
     for i in range(nq):  # q' - v (+ Phi_q^T mu below, GGL)
         out[i] = yp[i] - y[nq + i]
-    e = np.empty(nb, dtype=np.complex128)
-    for b in range(nb):
-        th = y[qs[b] + 2]
-        e[b] = np.cos(th) + 1j * np.sin(th)
+    e = _frame_rotations(y, qs)
     # body terms: M a - Q_v - Q_e into the v equations
     for b in range(nb):
         s, m, f0 = qs[b], ms[b], foff[b]
@@ -192,22 +229,10 @@ def _residual(y, yp, out, ggl, f_t, df_t, Wf, ints, reals, cplx):  # pragma: no 
         out[nq + s + 1] = FR.imag
         out[nq + s + 2] = (np.conj(Bs) * aR).real + Mtt * al + th_sum
     # joint points and point loads
-    sp = np.empty(npt, dtype=np.complex128)
-    for k in range(npt):
-        b = pb[k]
-        s, m, f0 = qs[b], ms[b], foff[b]
-        acc = s0[k]
-        for j in range(m):
-            acc += Ec[k, f0 + j] * y[s + 3 + j]
-        sp[k] = e[b] * acc  # A s_k
+    sp, ev = _point_vectors(y, nq, e, qs, ms, foff, pb, s0, Ec)
     ncrd = crd.size
     nprim = 2 * npt + ncrd
-    wl = np.zeros(nprim)
-    wm = np.zeros(nprim)
-    for i in range(Lr.size):
-        wl[Lc[i]] += Lv[i] * y[2 * nq + Lr[i]]
-        if ggl:
-            wm[Lc[i]] += Lv[i] * y[2 * nq + nc + Lr[i]]
+    wl, wm = _constraint_weights(y, nq, nc, Lr, Lc, Lv, nprim, ggl)
     for k in range(npt):
         b = pb[k]
         s, m, f0 = qs[b], ms[b], foff[b]
@@ -229,11 +254,7 @@ def _residual(y, yp, out, ggl, f_t, df_t, Wf, ints, reals, cplx):  # pragma: no 
         r = y[s] + 1j * y[s + 1] + sp[k]
         p[2 * k], p[2 * k + 1] = r.real, r.imag
         if ggl:
-            rv = y[nq + s] + 1j * y[nq + s + 1] + 1j * sp[k] * y[nq + s + 2]
-            ev = 0j
-            for j in range(m):
-                ev += Ec[k, f0 + j] * y[nq + s + 3 + j]
-            rv += e[b] * ev
+            rv = y[nq + s] + 1j * y[nq + s + 1] + 1j * sp[k] * y[nq + s + 2] + e[b] * ev[k]
             pv[2 * k], pv[2 * k + 1] = rv.real, rv.imag
     for idx in range(ncrd):
         p[2 * npt + idx] = y[crd[idx]]
@@ -296,10 +317,7 @@ def _jacobian(y, yp, cj, JJ, ggl, Wf, Wth, ints, reals, cplx):  # pragma: no cov
     for i in range(nq):  # J[q, q] = cj I, J[q, v] = -I
         JJ[i, i] = cj
         JJ[i, nq + i] = -1.0
-    e = np.empty(nb, dtype=np.complex128)
-    for b in range(nb):
-        th = y[qs[b] + 2]
-        e[b] = np.cos(th) + 1j * np.sin(th)
+    e = _frame_rotations(y, qs)
     # body terms: d(M a - Q_v - Q_e)/dq (q columns) and d/dv + cj M (v columns),
     # block diagonal: body b's rows nq + s + k and columns s + k, nq + s + k
     for b in range(nb):
@@ -381,26 +399,10 @@ def _jacobian(y, yp, cj, JJ, ggl, Wf, Wth, ints, reals, cplx):  # pragma: no cov
         JJ[rt, s + 2] = -(np.conj(As) * aR).real
         JJ[rt, vt] = 2 * csv + cj * Mtt
     # joint points and point loads: A s_k and E_k v_f per point
-    sp = np.empty(npt, dtype=np.complex128)
-    ev = np.empty(npt, dtype=np.complex128)
-    for k in range(npt):
-        b = pb[k]
-        s, m, f0 = qs[b], ms[b], foff[b]
-        acc = s0[k]
-        accv = 0j
-        for j in range(m):
-            acc += Ec[k, f0 + j] * y[s + 3 + j]
-            accv += Ec[k, f0 + j] * y[nq + s + 3 + j]
-        sp[k] = e[b] * acc
-        ev[k] = accv
+    sp, ev = _point_vectors(y, nq, e, qs, ms, foff, pb, s0, Ec)
     ncrd = crd.size
     nprim = 2 * npt + ncrd
-    wl = np.zeros(nprim)
-    wm = np.zeros(nprim)
-    for i in range(Lr.size):
-        wl[Lc[i]] += Lv[i] * y[2 * nq + Lr[i]]
-        if ggl:
-            wm[Lc[i]] += Lv[i] * y[2 * nq + nc + Lr[i]]
+    wl, wm = _constraint_weights(y, nq, nc, Lr, Lc, Lv, nprim, ggl)
     # d(J_p^T w)/dq for the weights of lam and the loads (v rows), of mu (q rows)
     for k in range(npt):
         b = pb[k]
@@ -560,6 +562,9 @@ def _unpack(ints, reals, cplx):  # pragma: no cover - compiled
 
 if AVAILABLE:
     _unpack = numba.njit(cache=True)(_unpack)
+    _frame_rotations = numba.njit(cache=True)(_frame_rotations)
+    _point_vectors = numba.njit(cache=True)(_point_vectors)
+    _constraint_weights = numba.njit(cache=True)(_constraint_weights)
     _elastic = numba.njit(cache=True)(_elastic)
     _add_generalized = numba.njit(cache=True)(_add_generalized)
     _residual = numba.njit(cache=True)(_residual)
@@ -580,19 +585,44 @@ def _as_ida_passes(n: int) -> np.ndarray:
     return y
 
 
-def make_residual(kernel, formulation: str):
-    """The compiled ``res(t, y, yp, out)``; same contract as ``Kernel.make_residual``."""
+_PACKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # kernel -> pack()
+
+
+def _setup(kernel):
+    """Packed arrays of a kernel (built once, shared by residual and Jacobian) and
+    its point loads as (point index, force, q index of the body angle)."""
     if not AVAILABLE:
         raise ImportError("numba is not installed (pip install 'flexdae[fast]')")
-    d = flatten(kernel)
-    ints, reals, cplx = pack(d)
+    packed = _PACKED.get(kernel)
+    if packed is None:
+        packed = _PACKED[kernel] = pack(flatten(kernel))
+    sl = kernel.system.sl
+    point_forces = [(k, f, sl[f.i].start + 2) for k, f in kernel.point_forces]
+    return (*packed, point_forces)
+
+
+def _load_weights(point_forces, t, y, Wf, Wth=None):
+    """The point loads' weights -F(t) (global), into Wf; with Wth, also their
+    derivatives by the body angle, -B F_b, for loads given in the body frame."""
+    for k, f, ith in point_forces:
+        F = f.fn(t)
+        Fc = complex(F[0], F[1])
+        if f.body_frame:
+            Fc *= complex(np.cos(y[ith]), np.sin(y[ith]))
+            if Wth is not None:
+                Wth[k] = -1j * Fc  # d(-A F_b)/dtheta = -B F_b
+        Wf[k] = -Fc
+
+
+def make_residual(kernel, formulation: str):
+    """The compiled ``res(t, y, yp, out)``; same contract as ``Kernel.make_residual``."""
+    ints, reals, cplx, point_forces = _setup(kernel)
     ggl = formulation == "ggl"
     system = kernel.system
     L = system.layout
     sq, sv = L.q(), L.v()
     nc, npt = kernel.nc, kernel.npt
     motions = kernel.motions
-    point_forces = [(k, f, int(d.qs[f.i]) + 2) for k, f in kernel.point_forces]
     stiff = [
         (slice(s.start + 3, s.stop), dyn.stiff)
         for s, dyn in zip(system.sl, system.dyn)
@@ -610,12 +640,7 @@ def make_residual(kernel, formulation: str):
             f_t[cs] = mo.f(t)
             if ggl:
                 df_t[cs] = mo.df(t)
-        for k, f, ith in point_forces:
-            F = f.fn(t)
-            Fc = complex(F[0], F[1])
-            if f.body_frame:
-                Fc *= complex(np.cos(y[ith]), np.sin(y[ith]))
-            Wf[k] = -Fc
+        _load_weights(point_forces, t, y, Wf)
         _residual(y, yp, out, ggl, f_t, df_t, Wf, ints, reals, cplx)
         if stiff or others:
             ov = out[sv]
@@ -642,16 +667,12 @@ def make_jacobian(kernel, formulation: str):
     (``forces``). Prescribed motions f(t) do not depend on y: they enter
     the residual only.
     """
-    if not AVAILABLE:
-        raise ImportError("numba is not installed (pip install 'flexdae[fast]')")
-    d = flatten(kernel)
-    ints, reals, cplx = pack(d)
+    ints, reals, cplx, point_forces = _setup(kernel)
     ggl = formulation == "ggl"
     system = kernel.system
     L = system.layout
     sq, sv = L.q(), L.v()
     nq, npt = kernel.nq, kernel.npt
-    point_forces = [(k, f, int(d.qs[f.i]) + 2) for k, f in kernel.point_forces]
     stiff = [  # (v rows, q columns) of the body's elastic block, the stiffening
         (slice(nq + s.start + 3, nq + s.stop), slice(s.start + 3, s.stop), dyn.stiff)
         for s, dyn in zip(system.sl, system.dyn)
@@ -665,13 +686,7 @@ def make_jacobian(kernel, formulation: str):
     _jacobian(y0, y0, 1.0, np.empty((y0.size, y0.size)), ggl, Wf, Wth, ints, reals, cplx)
 
     def jacobian(t, y, yp, res, cj, JJ):
-        for k, f, ith in point_forces:
-            F = f.fn(t)
-            Fc = complex(F[0], F[1])
-            if f.body_frame:
-                Fc *= complex(np.cos(y[ith]), np.sin(y[ith]))
-                Wth[k] = -1j * Fc  # d(-A F_b)/dtheta = -B F_b
-            Wf[k] = -Fc
+        _load_weights(point_forces, t, y, Wf, Wth)
         _jacobian(y, yp, float(cj), JJ, ggl, Wf, Wth, ints, reals, cplx)
         for rs, cs, st in stiff:
             JJ[rs, cs] += st.tangent(y[cs])

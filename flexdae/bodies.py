@@ -29,6 +29,7 @@ from .errors import (
     ModelError,
     check_choice,
     check_finite,
+    check_name,
     check_number,
     check_positive,
     check_vector,
@@ -142,9 +143,7 @@ class RigidBody(Body):
         velocity=(0.0, 0.0),
         angular_velocity: float = 0.0,
     ):
-        if not isinstance(name, str) or not name:
-            raise InputError(f"RigidBody: name must be a non-empty string, got {name!r}")
-        self.name = name
+        self.name = check_name("RigidBody", name)
         m = check_positive(f"RigidBody {name!r}", "mass", mass)
         J = check_positive(f"RigidBody {name!r}", "inertia", inertia)
         self.inv = Invariants.rigid(m, J)
@@ -245,8 +244,7 @@ class FlexibleBody(Body):
         velocity=(0.0, 0.0),
         angular_velocity: float = 0.0,
     ):
-        if not isinstance(name, str) or not name:
-            raise InputError(f"FlexibleBody: name must be a non-empty string, got {name!r}")
+        self.name = check_name("FlexibleBody", name)
         if not isinstance(modes, ModeSet):
             raise InputError(f"FlexibleBody {name!r}: modes must be a ModeSet, got {modes!r}")
         if damping is not None and not isinstance(damping, Damping):
@@ -254,7 +252,6 @@ class FlexibleBody(Body):
                 f"FlexibleBody {name!r}: damping must be Damping.modal(zeta) or "
                 f"Damping.stiffness(beta), got {damping!r}"
             )
-        self.name = name
         self.modes = modes
         self.inv = modes.invariants
         self.K = modes.K

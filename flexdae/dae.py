@@ -58,37 +58,39 @@ class System:
             self._kernel = Kernel(self)
         return self._kernel
 
-    def residual_function(self, formulation: str, backend: str = "auto"):
-        """``res(t, y, yp, out)`` from the chosen implementation (see BACKENDS)."""
+    def _resolve(self, backend: str) -> str:
+        """The implementation that ``backend`` means here: numba, numpy or reference."""
         if backend not in BACKENDS:
             raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
         if backend in ("auto", "numba"):
             from . import _numba
 
             if _numba.AVAILABLE:
-                self.backend_used[formulation] = "numba"
-                return _numba.make_residual(self.kernel, formulation)
+                return "numba"
             if backend == "numba":
                 raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
-            backend = "numpy"
-        self.backend_used[formulation] = backend
-        if backend == "numpy":
+            return "numpy"
+        return backend
+
+    def residual_function(self, formulation: str, backend: str = "auto"):
+        """``res(t, y, yp, out)`` from the chosen implementation (see BACKENDS)."""
+        used = self.backend_used[formulation] = self._resolve(backend)
+        if used == "numba":
+            from . import _numba
+
+            return _numba.make_residual(self.kernel, formulation)
+        if used == "numpy":
             return self.kernel.make_residual(formulation)
         return self.make_residual(formulation)
 
     def jacobian_function(self, formulation: str, backend: str = "auto"):
         """Dense ``jac(t, y, yp, res, cj, JJ)`` of the chosen implementation."""
-        if backend not in BACKENDS:
-            raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        if backend in ("auto", "numba"):
+        used = self._resolve(backend)
+        if used == "numba":
             from . import _numba
 
-            if _numba.AVAILABLE:
-                return _numba.make_jacobian(self.kernel, formulation)
-            if backend == "numba":
-                raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
-            backend = "numpy"
-        if backend == "numpy":
+            return _numba.make_jacobian(self.kernel, formulation)
+        if used == "numpy":
             return self.kernel.make_jacobian(formulation)
         return self.make_jacobian(formulation)
 
@@ -297,41 +299,22 @@ class System:
             out[:, s] = c.gamma_many(Xs, Vs, t)
         return out
 
-    def project_velocities_many(self, t, Q, V):
-        """Velocities projected onto Phi_q v + Phi_t = 0 in the mass metric, many times.
-
-        [[M, Phi_q^T], [Phi_q, 0]] [dv; mu] = [0; -(Phi_q v + Phi_t)], v + dv:
-        the smallest kinetic-energy change that satisfies the velocity
-        constraints (used for index-3 results, whose velocities IDA neither
-        error-tests nor converges: solve.py).
-
-        Returns
-        -------
-        V_projected : ndarray (T, nq)
-        drift : ndarray (T,), max |Phi_q v + Phi_t| before the projection
-        """
-        T, n = t.size, self.nq
-        M = self.mass_many(Q)
-        P = self.phi_q_many(Q)
-        r = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
-        A = np.zeros((T, n + self.nc, n + self.nc))
-        A[:, :n, :n] = M
-        A[:, :n, n:] = P.transpose(0, 2, 1)
-        A[:, n:, :n] = P
-        rhs = np.concatenate([np.zeros((T, n)), -r], axis=1)
-        dv = np.linalg.solve(A, rhs[..., None])[..., 0][:, :n]
-        return V + dv, np.abs(r).max(axis=1, initial=0.0)
-
-    def outputs_many(self, t, Q, V) -> dict:
+    def outputs_many(self, t, Q, V, project_velocities: bool = False) -> dict:
         """Index-1 accelerations and multipliers, drift and energies at many times.
 
         The same equations as ``index1``, ``phi``, ``energy`` evaluated for all
-        output times in a few batched products.
+        output times in a few batched products. With ``project_velocities``
+        the velocities are first projected onto Phi_q v + Phi_t = 0 in the
+        mass metric, [[M, Phi_q^T], [Phi_q, 0]] [dv; mu] = [0; -(Phi_q v +
+        Phi_t)], v + dv (the smallest kinetic-energy change that satisfies the
+        velocity constraints; for index-3 results, whose velocities IDA neither
+        error-tests nor converges: solve.py), with the same matrix.
 
         Returns
         -------
-        dict with ``a`` (T, nq), ``lam`` (T, nc), ``drift_position``,
-        ``drift_velocity``, ``kinetic``, ``strain``, ``potential`` (T,).
+        dict with ``v`` (T, nq, projected or as given), ``a`` (T, nq), ``lam``
+        (T, nc), ``drift_position``, ``drift_velocity`` (of the velocities as
+        given), ``kinetic``, ``strain``, ``potential`` (T,).
         """
         T, n = t.size, self.nq
         M = self.mass_many(Q)
@@ -340,9 +323,13 @@ class System:
         A[:, :n, :n] = M
         A[:, :n, n:] = P.transpose(0, 2, 1)
         A[:, n:, :n] = P
+        PV = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
+        drift_velocity = np.abs(PV).max(axis=1, initial=0.0)
+        if project_velocities:
+            rhs = np.concatenate([np.zeros((T, n)), -PV], axis=1)
+            V = V + np.linalg.solve(A, rhs[..., None])[..., 0][:, :n]
         rhs = np.concatenate([self.applied_many(t, Q, V), self.gamma_many(Q, V, t)], axis=1)
         sol = np.linalg.solve(A, rhs[..., None])[..., 0]
-        PV = np.einsum("tij,tj->ti", P, V) + self.phi_t_many(t)
         strain = np.zeros(T)
         for d, s in zip(self.dyn, self.sl):
             strain += d.strain_energy_many(Q[:, s])
@@ -351,10 +338,11 @@ class System:
             if hasattr(f, "potential"):
                 pot += [f.potential(self.split(Q[k])) for k in range(T)]
         return {
+            "v": V,
             "a": sol[:, :n],
             "lam": sol[:, n:],
             "drift_position": np.abs(self.phi_many(Q, t)).max(axis=1, initial=0.0),
-            "drift_velocity": np.abs(PV).max(axis=1, initial=0.0),
+            "drift_velocity": drift_velocity,
             "kinetic": 0.5 * np.einsum("ti,tij,tj->t", V, M, V),
             "strain": strain,
             "potential": pot,

@@ -13,7 +13,7 @@ import numpy as np
 
 from .bodies import Body
 from .constraints import Constraint
-from .errors import InputError, ModelError
+from .errors import InputError, ModelError, check_name
 from .forces import Force
 
 
@@ -83,9 +83,7 @@ class Model:
     """
 
     def __init__(self, name: str = "model"):
-        if not isinstance(name, str) or not name.strip():
-            raise InputError(f"Model: name must be a non-empty string, got {name!r}")
-        self.name = name
+        self.name = check_name("Model", name)
         self.bodies: list[Body] = []
         self.constraints: list[Constraint] = []
         self.forces: list[Force] = []

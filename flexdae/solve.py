@@ -484,20 +484,17 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
     lam = np.empty((T, system.nc))
     dpos, dvel = np.empty(T), np.empty(T)
     energy = {"kinetic": np.empty(T), "strain": np.empty(T), "potential": np.empty(T)}
-    if formulation == "index3":
+    # IDA neither error-tests nor converges index-3 velocities (module
+    # docstring): measured up to 10 m/s off Phi_q v = -Phi_t on the
+    # slider-crank at 300 rpm. They are reported projected; drift keeps theirs.
+    project = formulation == "index3"
+    if project:
         v = v.copy()
     for k0 in range(0, T, _CHUNK):  # chunks bound the (T, n, n) temporaries
         k1 = min(T, k0 + _CHUNK)
-        drift_v = None
-        if formulation == "index3":
-            # IDA neither error-tests nor converges index-3 velocities (module
-            # docstring): measured up to 10 m/s off Phi_q v = -Phi_t on the
-            # slider-crank at 300 rpm. Report them projected; keep the drift.
-            v[k0:k1], drift_v = system.project_velocities_many(t[k0:k1], q[k0:k1], v[k0:k1])
-        o = system.outputs_many(t[k0:k1], q[k0:k1], v[k0:k1])
-        a[k0:k1], lam[k0:k1] = o["a"], o["lam"]
-        dpos[k0:k1] = o["drift_position"]
-        dvel[k0:k1] = o["drift_velocity"] if drift_v is None else drift_v
+        o = system.outputs_many(t[k0:k1], q[k0:k1], v[k0:k1], project_velocities=project)
+        v[k0:k1], a[k0:k1], lam[k0:k1] = o["v"], o["a"], o["lam"]
+        dpos[k0:k1], dvel[k0:k1] = o["drift_position"], o["drift_velocity"]
         for key in energy:
             energy[key][k0:k1] = o[key]
     bodies = {}

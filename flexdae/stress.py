@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import FlexdaeError, InputError, SolverError
+from .workprecision import _csv_value as _csv
 
 __all__ = [
     "BOUND",
@@ -573,12 +574,6 @@ CSV_COLUMNS = (
     "message",
     "note",
 )
-
-
-def _csv(v):
-    if isinstance(v, float):
-        return "" if not math.isfinite(v) else f"{v:.6g}"
-    return "" if v is None else v
 
 
 def _first_line(msg: str, n: int = 300) -> str:
