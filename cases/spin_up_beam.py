@@ -23,11 +23,11 @@ bending stiffness vanishes at the first clamped bending frequency,
 (``first_bending_frequency()``), and is negative above, so for both classic
 cases the deflection blows up as the spin rate approaches it.
 ``geometric_stiffening=True`` adds the von Karman axial strain u' + v'^2/2
-(``flexdae.stiffening``), through which the centrifugal tension stiffens
+(``flexdae.modes.stiffening``), through which the centrifugal tension stiffens
 bending. Set it to false to see flexdae stop with a SolverError (deflection
 beyond ``divergence_bound`` x L) instead of running on.
 
-Membrane locking, and what the bases need. ``flexdae.stiffening`` takes
+Membrane locking, and what the bases need. ``flexdae.modes.stiffening`` takes
 each element's membrane strain as its mean, so the Nodal mesh relaxes a bent
 beam exactly. Modal coordinates (``coords=3N``, the default: the three lowest
 clamped bending modes) need axial shapes for stiffening to act: bending modes
@@ -84,9 +84,9 @@ from __future__ import annotations
 import numpy as np
 
 import flexdae as fd
-from flexdae.modes import parse_set
+from flexdae.modes.sets import parse_set
+from flexdae.modes.stiffening import GAUSS_W, GAUSS_XI, slope_matrices
 from flexdae.scene import Parameter
-from flexdae.stiffening import GAUSS_W, GAUSS_XI, slope_matrices
 
 # -- Kane, Ryan & Banerjee (1987) ---------------------------------------------
 LENGTH = 10.0  # m
@@ -251,7 +251,7 @@ def coordinate_set(coords: str, axial_modes: str, n_nodes: int) -> str:
     field: "3N" on 10 elements becomes "3N10C(2x,...,11x)"; ``"tip"`` appends
     the one of the tip's axial DOF (a uniform stretch); ``"foreshortening"``
     appends that stretch and the foreshortening shapes ``F`` of all pairs of
-    the shapes of ``coords`` (``flexdae.modes``): "3N" on 10 elements becomes
+    the shapes of ``coords`` (``flexdae.modes.sets``): "3N" on 10 elements becomes
     "3N1C(11x)6F" (``mode_set`` rejects it where the pairs are not
     independent, e.g. on 4 elements, which have only 4 axial DOFs);
     ``"none"`` keeps ``coords`` as given. ``"Nodal"`` is returned unchanged.

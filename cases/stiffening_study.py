@@ -4,7 +4,7 @@ The paper's rod (Shin & Yoo; ``cases/slider_crank.py``) is slender: at 2400
 rpm its axial force reaches a third of its Euler load pi^2 EI / L^2 = 1.70 kN
 in tension and a fifth in compression, so the linear elastic model (the
 paper's) misses the coupling of axial force and bending stiffness.
-``FlexibleBody(..., geometric_stiffening=True)`` (``flexdae.stiffening``)
+``FlexibleBody(..., geometric_stiffening=True)`` (``flexdae.modes.stiffening``)
 adds the von Karman strain u' + v'^2/2, its membrane part taken as the
 element mean (no membrane locking of the element). This study measures, on
 the peak mid-span deflection over one crank revolution:
@@ -14,9 +14,9 @@ the peak mid-span deflection over one crank revolution:
     answer as shapes are added. A bent rod whose slider end is free axially
     shortens by int v'^2/2; a basis that cannot follow it keeps a spurious
     membrane strain that hardens bending (membrane locking, see
-    ``flexdae.stiffening``). The sets (``MODAL_SETS``) add to k normal modes
+    ``flexdae.modes.stiffening``). The sets (``MODAL_SETS``) add to k normal modes
     the uniform stretch at the slider end's axial DOF and the foreshortening
-    shapes ``F`` of the pairs of the normal modes (``flexdae.modes``):
+    shapes ``F`` of the pairs of the normal modes (``flexdae.modes.sets``):
     ``1N1C(17x)1F``, ``2N1C(17x)3F``; ``3N1C(17x)3F`` keeps the pairs of N1
     and N2 only, because for the rod's (nearly sinusoidal) simply supported
     modes F(N1,N3) is a combination of the stretch, F(N1,N1) and F(N2,N2) and

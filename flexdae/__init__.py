@@ -5,10 +5,8 @@ constraints, forces -> model (state layout) -> dae (residual, Jacobian) ->
 solve (IDA) -> results.
 """
 
-from . import scene
-from .bodies import Damping, FlexibleBody, RigidBody
-from .constraints import Driver, Motion, Prismatic, Revolute, Weld
-from .errors import (
+from flexdae import scene
+from flexdae.errors import (
     ConstraintError,
     FlexdaeError,
     InitialConditionError,
@@ -18,18 +16,20 @@ from .errors import (
     ModeSetError,
     SolverError,
 )
-from .fe import Beam, Material, Section
-from .forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
-from .model import Model
-from .modes import ModeSet, craig_bampton, mode_set
-from .results import Results
+from flexdae.fem.beam import Beam, Material, Section
+from flexdae.mbs.bodies import Damping, FlexibleBody, RigidBody
+from flexdae.mbs.constraints import Driver, Motion, Prismatic, Revolute, Weld
+from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
+from flexdae.mbs.model import Model
+from flexdae.modes.sets import ModeSet, craig_bampton, mode_set
+from flexdae.post.results import Results
 
 __version__ = "0.1.0"
 
 
 def simulate(model, t_end, **options):
     """Integrate ``model`` to ``t_end``; see ``flexdae.solve.simulate``."""
-    from .solve import simulate as _simulate
+    from flexdae.solve.ida import simulate as _simulate
 
     return _simulate(model, t_end, **options)
 

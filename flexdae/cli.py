@@ -21,7 +21,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from .errors import FlexdaeError, InputError  # noqa: E402
+from flexdae.errors import FlexdaeError, InputError  # noqa: E402
 
 
 def load_case(spec: str):
@@ -93,7 +93,7 @@ def versions() -> dict:
 
 def run_case(module, params: dict, out: Path | None, *, quiet=False) -> dict:
     """Run a case; write probes.csv, results.h5 and run.json to ``out``."""
-    from .scene import resolve
+    from flexdae.scene import resolve
 
     p = resolve(module.PARAMETERS, params, module.__name__)
     cb, bar = (None, None) if quiet else progress_callback(float(p.get("t_end", 1.0)))
@@ -149,7 +149,7 @@ def cmd_run(args):
     if args.export:
         if out is None:
             raise InputError("--export needs --out DIR")
-        from .export import export_case
+        from flexdae.post.export import export_case
 
         pvd = export_case(run["results"], module, run["info"]["parameters"], out, every=args.every)
         print(f"exported {pvd}")
@@ -190,9 +190,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", default="out/study")
     s.add_argument("--quick", action="store_true", help="shorter runs (CI)")
     s.set_defaults(func=cmd_study)
-    from .cli_stress import add_stress_command
-    from .cli_viz import add_export_commands
-    from .cli_wp import add_workprecision_command
+    from flexdae.cli_stress import add_stress_command
+    from flexdae.cli_viz import add_export_commands
+    from flexdae.cli_wp import add_workprecision_command
 
     add_export_commands(sub)
     add_workprecision_command(sub)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import InputError
+from flexdae.errors import InputError
 
 __all__ = ["add_stress_command", "cmd_stress"]
 
@@ -29,8 +29,8 @@ def _list(text: str | None) -> list[str] | None:
 
 
 def cmd_stress(args) -> None:
-    from .cli import parse_sets
-    from .stress import CASES, stress
+    from flexdae.cli import parse_sets
+    from flexdae.stress import CASES, stress
 
     if args.quick and args.full:
         raise InputError("--quick and --full exclude each other")

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .errors import InputError
+from flexdae.errors import InputError
 
 __all__ = ["add_export_commands", "cmd_animate", "cmd_plot"]
 
@@ -38,9 +38,9 @@ def _case_drawing(args, source):
     """(beams, geometry) from --case for .h5 sources; (None, None) without --case."""
     if not args.case:
         return None, None
-    from .cli import load_case, parse_sets
-    from .export import case_drawing
-    from .scene import resolve
+    from flexdae.cli import load_case, parse_sets
+    from flexdae.post.export import case_drawing
+    from flexdae.scene import resolve
 
     module = load_case(args.case)
     params = {}

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .errors import InputError
+from flexdae.errors import InputError
 
 __all__ = ["add_workprecision_command", "cmd_workprecision"]
 
@@ -64,8 +64,8 @@ def _grid(args, defaults_grid, params) -> object:
 
 
 def cmd_workprecision(args) -> None:
-    from .cli import load_case, parse_sets
-    from .workprecision import case_defaults, work_precision
+    from flexdae.cli import load_case, parse_sets
+    from flexdae.workprecision import case_defaults, work_precision
 
     module = load_case(args.case)
     defaults = case_defaults(module, quick=args.quick)

@@ -47,8 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FlexdaeError, InputError, SolverError
-from .workprecision import _csv_value as _csv
+from flexdae.errors import FlexdaeError, InputError, SolverError
+from flexdae.workprecision import _csv_value as _csv
 
 __all__ = [
     "BOUND",
@@ -237,7 +237,7 @@ def points_for(
         if f not in FORMULATIONS:
             raise InputError(f"stress: formulation must be one of {FORMULATIONS}, got {f!r}")
     if base:
-        from .scene import resolve
+        from flexdae.scene import resolve
 
         resolve(module.PARAMETERS, base, case)  # unknown names and bad values raise here
     common = {**spec["base"], **(base or {})}
@@ -270,7 +270,7 @@ def _finite_max(x) -> float:
 
 def _measure(rec: dict, res, model, size: float) -> None:
     """Drift, energy balance and deflection of (partial) results into ``rec``."""
-    from .energy import energy_balance
+    from flexdae.post.energy import energy_balance
 
     rec["t_reached"] = float(res.t[-1]) if len(res.t) else math.nan
     rec["outputs"] = int(len(res.t))

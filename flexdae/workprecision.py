@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FlexdaeError, InputError, SolverError
+from flexdae.errors import FlexdaeError, InputError, SolverError
 
 __all__ = [
     "CASE_DEFAULTS",
@@ -819,7 +819,7 @@ def work_precision(
     FlexdaeError
         If ``scheduler`` is given and dask distributed is not installed.
     """
-    from .scene import resolve
+    from flexdae.scene import resolve
 
     started = time.perf_counter()
     for attr in ("PARAMETERS", "run", "probes"):

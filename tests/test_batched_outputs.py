@@ -11,7 +11,7 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank as sc
-from flexdae.dae import System
+from flexdae.dae.system import System
 
 
 # (Sets with an unnormalised residual attachment mode, e.g. 2N1A, have a mass

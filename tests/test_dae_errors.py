@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.bodies import rot
+from flexdae.mbs.bodies import rot
 
 
 def pendulum(**joint) -> fd.Model:

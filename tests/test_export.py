@@ -1,4 +1,4 @@
-"""flexdae.export: element forces against beam statics, VTU/PVD series against Results.
+"""flexdae.post.export: element forces against beam statics, VTU/PVD series against Results.
 
 Expected values: simply supported beam statics (M(x) = P b x / L left of the
 load), the exact moment release at the pinned ends of a lumped-mass nodal rod,
@@ -18,7 +18,7 @@ import pytest
 
 import cases.slider_crank as sc
 import flexdae as fd
-from flexdae.export import (
+from flexdae.post.export import (
     beams_from_model,
     element_forces,
     export_vtu,
@@ -255,7 +255,7 @@ def test_core_and_simulation_do_not_import_meshio_or_pyvista():
     code = textwrap.dedent(
         """
         import sys
-        import flexdae, flexdae.export, flexdae.cli, cases.slider_crank as sc
+        import flexdae, flexdae.post.export, flexdae.cli, cases.slider_crank as sc
         flexdae.cli.build_parser()
         res = sc.run(coords="1N1C", t_end=5e-4, dt_out=1e-4)
         assert res.success

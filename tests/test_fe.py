@@ -1,4 +1,4 @@
-"""Closed-form checks of the beam finite elements (flexdae.fe).
+"""Closed-form checks of the beam finite elements (flexdae.fem.beam).
 
 The beam is the paper's connecting rod (Shin & Yoo, numerical example):
 L = 0.3048 m, solid circle d = 6.35e-3 m, E = 2.0e11 Pa, mass 7.562e-2 kg.
@@ -13,8 +13,8 @@ import pytest
 import scipy.linalg as sla
 
 from flexdae.errors import InputError, MeshError
-from flexdae.fe import Beam, Material, Section, condensation_basis, parse_dof
-from flexdae.modes import mode_set, normal_modes, reference_dofs
+from flexdae.fem.beam import Beam, Material, Section, condensation_basis, parse_dof
+from flexdae.modes.sets import mode_set, normal_modes, reference_dofs
 
 L = 0.3048  # [m]
 D = 6.35e-3  # [m]

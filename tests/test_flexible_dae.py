@@ -15,7 +15,7 @@ import scipy.linalg as sla
 
 import flexdae as fd
 from cases import slider_crank as sc
-from flexdae.dae import System
+from flexdae.dae.system import System
 
 OMEGA = 2400 * 2 * np.pi / 60  # crank speed [rad/s]
 REV = 2 * np.pi / OMEGA  # 0.025 s

@@ -26,7 +26,7 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank
-from flexdae.dae import System
+from flexdae.dae.system import System
 
 RTOL = 1e-6
 

@@ -22,8 +22,8 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank
-from flexdae import _numba
-from flexdae.dae import System
+from flexdae.dae import _numba
+from flexdae.dae.system import System
 from tests.test_jacobian import SOFT_E, forces_model, random_state
 
 TOL = 1e-12
@@ -91,7 +91,7 @@ def test_numba_is_used_when_installed():
     system.residual_function("ggl", "auto")
     assert system.backend_used["ggl"] == ("numba" if _numba.AVAILABLE else "numpy")
     jac = system.jacobian_function("ggl", "auto")
-    assert jac.__module__ == ("flexdae._numba" if _numba.AVAILABLE else "flexdae.kernel")
+    assert jac.__module__ == ("flexdae.dae._numba" if _numba.AVAILABLE else "flexdae.dae.kernel")
 
 
 def test_unknown_backend_is_rejected():

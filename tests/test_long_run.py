@@ -33,8 +33,8 @@ import pytest
 
 import cases.slider_crank as sc
 import flexdae as fd
-from flexdae.bodies import rot
-from flexdae.energy import energy_balance
+from flexdae.mbs.bodies import rot
+from flexdae.post.energy import energy_balance
 
 L_ROD = sc.ROD_LENGTH
 OMEGA = 2400 * 2 * np.pi / 60  # rad/s

@@ -1,4 +1,4 @@
-"""Checks of the deformation mode sets (flexdae.modes) against closed forms
+"""Checks of the deformation mode sets (flexdae.modes.sets) against closed forms
 and against the defining properties of each mode kind (Craig 1981).
 
 The beam is the paper's connecting rod (Shin & Yoo, numerical example):
@@ -15,8 +15,8 @@ import pytest
 import scipy.linalg as sla
 
 from flexdae.errors import FlexdaeError, MeshError, ModeSetError
-from flexdae.fe import Beam, Material, Section
-from flexdae.modes import (
+from flexdae.fem.beam import Beam, Material, Section
+from flexdae.modes.sets import (
     attachment_mode,
     constraint_mode,
     craig_bampton,
@@ -493,7 +493,7 @@ def test_foreshortening_relaxes_membrane_strain(mass):
     to zero over every element (the nodal F values are the exact integral),
     while without the F shape it is v'^2/2 > 0 everywhere (stiffening.py,
     membrane locking)."""
-    from flexdae.stiffening import VonKarman
+    from flexdae.modes.stiffening import VonKarman
 
     beam = rod(16, mass)
     vk = VonKarman(mode_set(beam, "1N1F"))

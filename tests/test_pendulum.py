@@ -23,7 +23,7 @@ import pytest
 from scipy.special import ellipk
 
 import flexdae as fd
-from flexdae.bodies import rot
+from flexdae.mbs.bodies import rot
 
 M, L, G = 2.0, 0.8, 9.81  # kg, m, m/s^2
 J = 0.1 * M * L**2  # kg m^2 about the centre of mass

@@ -13,8 +13,8 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank as sc
-from flexdae.dae import System
-from flexdae.solve import sparsity_pattern
+from flexdae.dae.system import System
+from flexdae.solve.ida import sparsity_pattern
 
 
 def mid(**opts):

@@ -16,7 +16,7 @@ Closed forms and independent references:
   quasi-static deflection of the spinning beam with its geometric stiffness
   (``rotating_quasi_static_tip_deflection``, plain numpy).
 
-Measured 2026-12-14 05:50 with ``flexdae.stiffening``'s default element
+Measured 2026-12-14 05:50 with ``flexdae.modes.stiffening``'s default element
 membrane strain (rtol 1e-5 unless said; 10 elements; lumped mass; run times
 on the shared 2-core machine):
 
@@ -231,7 +231,7 @@ def test_slow_spin_up_at_4_rad_s_follows_the_spinning_quasi_static_deflection(ax
 def test_one_axial_stretch_locks_in_membrane():
     """The same slow spin-up with 3N + one uniform tip stretch: the stretch
     cannot follow the foreshortening -int v'^2/2 of the bent beam, the
-    spurious membrane strain hardens bending (``flexdae.stiffening``): the
+    spurious membrane strain hardens bending (``flexdae.modes.stiffening``): the
     peak is far below the quasi-static -0.3710 m (measured -0.114 m, 31 % of
     it, 0.6 s); asserted below half of it."""
     res, pr = run(spin_rate=4.0, spin_up_time=60.0, t_end=40.0, dt_out=0.1, axial_modes="tip")

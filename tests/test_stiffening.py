@@ -1,4 +1,4 @@
-"""Checks of the von Karman geometric stiffening (flexdae.stiffening).
+"""Checks of the von Karman geometric stiffening (flexdae.modes.stiffening).
 
 Closed forms for the continuous Euler-Bernoulli beam with the second-order
 axial strain u' + v'^2/2 (Timoshenko & Gere, *Theory of Elastic Stability*,
@@ -20,12 +20,12 @@ import pytest
 import scipy.linalg as sla
 
 from cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
-from flexdae import stiffening
-from flexdae.bodies import FlexibleBody
 from flexdae.errors import InputError
-from flexdae.fe import Beam, Material, Section, parse_dof
-from flexdae.modes import mode_set
-from flexdae.stiffening import VonKarman
+from flexdae.fem.beam import Beam, Material, Section, parse_dof
+from flexdae.mbs.bodies import FlexibleBody
+from flexdae.modes import stiffening
+from flexdae.modes.sets import mode_set
+from flexdae.modes.stiffening import VonKarman
 
 L = ROD_LENGTH  # [m]
 E = 2.0e11  # [Pa], the case's youngs_modulus default

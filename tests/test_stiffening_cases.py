@@ -2,7 +2,7 @@
 cases/stiffening_study.py (paper's data, lumped mass, GGL, rtol 1e-6,
 quasi-static start).
 
-Measured on 2026-12-14 05:52 with ``flexdae.stiffening``'s default
+Measured on 2026-12-14 05:52 with ``flexdae.modes.stiffening``'s default
 (element-mean) membrane strain: peak mid-span deflection over the first
 quarter revolution at 2400 rpm, where the stiffened rod's peak lies (the
 study, ``docs/stiffening/stiffening.md``, runs a whole revolution and finds

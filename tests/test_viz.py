@@ -14,7 +14,7 @@ import pytest
 
 import cases.slider_crank as sc
 import flexdae as fd
-from flexdae.export import beams_from_model, export_vtu
+from flexdae.post.export import beams_from_model, export_vtu
 from viz import checks
 
 L_CRANK = sc.CRANK_LENGTH
@@ -246,7 +246,7 @@ def test_drive_angle_label_follows_the_crank():
     (omega t) mod 360 degrees (closed form of the driver).
     """
     from cases import slider_crank as sc
-    from flexdae.export import case_drawing
+    from flexdae.post.export import case_drawing
     from viz.animate import _draw, _drive_angle, load_series
 
     res = sc.run(t_end=0.004, dt_out=1e-4)

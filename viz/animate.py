@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import InputError
-from flexdae.fe import shape_functions
+from flexdae.fem.beam import shape_functions
 
 from .checks import RenderingError, check_rendering, require
 
@@ -186,7 +186,7 @@ def load_series(
         Name shown over the run in side-by-side videos.
     """
     from flexdae import Results
-    from flexdae.export import _check_every, iter_snapshots
+    from flexdae.post.export import _check_every, iter_snapshots
 
     results = None
     if isinstance(source, Results):
@@ -670,7 +670,7 @@ def animate(
         ``.mp4`` (H.264 through imageio-ffmpeg) or ``.gif``.
     field : str or None
         Cell or point array of the flexible bodies to colour by (see
-        ``flexdae.export``); vectors by magnitude; None: one colour.
+        ``flexdae.post.export``); vectors by magnitude; None: one colour.
     magnify : float, optional
         Deformation magnification; default ``default_magnify`` (largest
         deformation 6.7-10 % of the mechanism size). Shown on screen.

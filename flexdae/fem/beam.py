@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, MeshError, check_choice, check_int, check_positive
+from flexdae.errors import InputError, MeshError, check_choice, check_int, check_positive
 
 COMPONENTS = {"x": 0, "u": 0, "y": 1, "v": 1, "r": 2, "rz": 2, "theta": 2}
 COMPONENT_NAMES = ("x", "y", "r")

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import ModeSetError
-from .fe import Beam, condensation_basis, dof_name
+from flexdae.errors import ModeSetError
+from flexdae.fem.beam import Beam, condensation_basis, dof_name
 
 ITILDE = np.array([[0.0, -1.0], [1.0, 0.0]])
 

@@ -104,8 +104,8 @@ import logging
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import InputError
-from .modes import ModeSet
+from flexdae.errors import InputError
+from flexdae.modes.sets import ModeSet
 
 log = logging.getLogger(__name__)
 

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bodies import BodyDynamics
-from .errors import InputError
-from .model import Model, StateLayout
+from flexdae.errors import InputError
+from flexdae.mbs.bodies import BodyDynamics
+from flexdae.mbs.model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
 # Implementations of the same residual and Jacobian (tests hold them equal to 1e-12):
@@ -53,7 +53,7 @@ class System:
     def kernel(self):
         """The vectorized form of these equations (``kernel.Kernel``), built on first use."""
         if self._kernel is None:
-            from .kernel import Kernel
+            from flexdae.dae.kernel import Kernel
 
             self._kernel = Kernel(self)
         return self._kernel
@@ -63,8 +63,7 @@ class System:
         if backend not in BACKENDS:
             raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
         if backend in ("auto", "numba"):
-            from . import _numba
-
+            from flexdae.dae import _numba
             if _numba.AVAILABLE:
                 return "numba"
             if backend == "numba":
@@ -76,8 +75,7 @@ class System:
         """``res(t, y, yp, out)`` from the chosen implementation (see BACKENDS)."""
         used = self.backend_used[formulation] = self._resolve(backend)
         if used == "numba":
-            from . import _numba
-
+            from flexdae.dae import _numba
             return _numba.make_residual(self.kernel, formulation)
         if used == "numpy":
             return self.kernel.make_residual(formulation)
@@ -87,8 +85,7 @@ class System:
         """Dense ``jac(t, y, yp, res, cj, JJ)`` of the chosen implementation."""
         used = self._resolve(backend)
         if used == "numba":
-            from . import _numba
-
+            from flexdae.dae import _numba
             return _numba.make_jacobian(self.kernel, formulation)
         if used == "numpy":
             return self.kernel.make_jacobian(formulation)

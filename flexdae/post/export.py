@@ -60,8 +60,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .errors import FlexdaeError, InputError, ModelError
-from .fe import Beam
+from flexdae.errors import FlexdaeError, InputError, ModelError
+from flexdae.fem.beam import Beam
 
 logger = logging.getLogger(__name__)
 
@@ -150,7 +150,7 @@ def element_forces(beam: Beam, u: np.ndarray) -> dict[str, np.ndarray]:
 
 def beams_from_model(model) -> dict[str, Beam]:
     """``{body name: Beam}`` of every flexible body of a ``flexdae.Model``."""
-    from .bodies import FlexibleBody
+    from flexdae.mbs.bodies import FlexibleBody
 
     return {b.name: b.beam for b in model.bodies if isinstance(b, FlexibleBody)}
 

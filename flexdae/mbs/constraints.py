@@ -23,8 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bodies import CoordinateKinematics, PointKinematics
-from .errors import (
+from flexdae.errors import (
     InputError,
     MeshError,
     ModelError,
@@ -33,6 +32,7 @@ from .errors import (
     check_positive,
     check_vector,
 )
+from flexdae.mbs.bodies import CoordinateKinematics, PointKinematics
 
 
 # ---------------------------------------------------------------------------

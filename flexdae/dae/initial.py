@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConstraintError, InitialConditionError, InputError
+from flexdae.errors import ConstraintError, InitialConditionError, InputError
 
 ELASTIC_STARTS = ("undeformed", "quasi-static")
 

@@ -58,8 +58,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dae import BACKENDS, FORMULATIONS, System
-from .errors import (
+from flexdae.dae.initial import consistent_state
+from flexdae.dae.system import BACKENDS, FORMULATIONS, System
+from flexdae.errors import (
     InputError,
     SolverError,
     check_finite,
@@ -68,9 +69,8 @@ from .errors import (
     check_number,
     check_positive,
 )
-from .initial import consistent_state
-from .model import Model
-from .results import BodyInfo, Results
+from flexdae.mbs.model import Model
+from flexdae.post.results import BodyInfo, Results
 
 log = logging.getLogger(__name__)
 

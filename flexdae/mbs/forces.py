@@ -15,8 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .bodies import PointKinematics, drot, rot
-from .errors import (
+from flexdae.errors import (
     InputError,
     MeshError,
     ModelError,
@@ -26,6 +25,7 @@ from .errors import (
     check_number,
     check_vector,
 )
+from flexdae.mbs.bodies import PointKinematics, drot, rot
 
 
 class Force:

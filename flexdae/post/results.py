@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ModelError
+from flexdae.errors import ModelError
 
 
 @dataclass

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .forces import _PointForce
+from flexdae.mbs.forces import _PointForce
 
 
 def _block_diag(blocks, sizes_r, sizes_c, dtype=float):

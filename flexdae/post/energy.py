@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from flexdae.errors import InputError
 
 __all__ = ["energy_balance"]
 
@@ -97,7 +97,7 @@ def energy_balance(results, model, *, rule: str = "simpson") -> dict:
         If ``results`` and ``model`` do not have the same state layout, or
         ``rule`` is unknown.
     """
-    from .dae import System
+    from flexdae.dae.system import System
 
     if rule not in ("simpson", "trapezoid"):
         raise InputError(f"energy_balance: rule must be 'simpson' or 'trapezoid', got {rule!r}")

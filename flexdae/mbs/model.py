@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bodies import Body
-from .constraints import Constraint
-from .errors import InputError, ModelError, check_name
-from .forces import Force
+from flexdae.errors import InputError, ModelError, check_name
+from flexdae.mbs.bodies import Body
+from flexdae.mbs.constraints import Constraint
+from flexdae.mbs.forces import Force
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import (
+from flexdae.errors import (
     InputError,
     MeshError,
     ModelError,
@@ -34,7 +34,7 @@ from .errors import (
     check_positive,
     check_vector,
 )
-from .modes import Invariants, ModeSet
+from flexdae.modes.sets import Invariants, ModeSet
 
 
 def rot(theta: float) -> np.ndarray:
@@ -264,7 +264,7 @@ class FlexibleBody(Body):
             )
         self.stiffening = None
         if geometric_stiffening:
-            from .stiffening import VonKarman
+            from flexdae.modes.stiffening import VonKarman
 
             self.stiffening = VonKarman(modes)
         self._init_pose(position, angle, velocity, angular_velocity)

@@ -1,0 +1,1 @@
+"""Finite elements: planar Euler-Bernoulli beam elements and their matrices."""

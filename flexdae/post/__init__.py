@@ -1,0 +1,1 @@
+"""After the run: results, energies and their balance, export of deformed meshes."""

@@ -1,0 +1,1 @@
+"""Time integration with SUNDIALS IDA (scikit-sundae): the only stage importing it."""
