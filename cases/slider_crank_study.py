@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 import flexdae as fd
+from flexdae.fem.beam import shape_functions
 from flexdae.workprecision import lowpass as _lowpass
 
 from . import slider_crank as sc
@@ -119,7 +120,7 @@ def print_modes(out: Path | None = None, *, elements: int = 4, echo=print) -> di
 def _curve(beam, u, n=20):
     """Transverse deflection along the beam from nodal DOFs via the Hermite shape functions."""
     xi = np.linspace(0, 1, n)
-    S = fd.fe.shape_functions(xi, beam.element_length)
+    S = shape_functions(xi, beam.element_length)
     xs, vs = [], []
     for e, dofs in enumerate(beam.element_dofs()):
         xs.append((e + xi) * beam.element_length)

@@ -8,14 +8,14 @@ fixed and frames the whole motion (bounds taken over all frames first).
 
 The deformed centre line is the finite-element field itself: between nodes
 the transverse displacement is the element's cubic Hermite interpolation of
-the nodal translations and rotations (``flexdae.fe.shape_functions``), the
+the nodal translations and rotations (``flexdae.fem.beam.shape_functions``), the
 axial one linear, so a four-element rod is drawn as the smooth curve the
 model represents, not as a polygon. Deformation is magnified in the body
 frame: drawn point = R + A (s0 + k u).
 
-``source`` is a ``.pvd`` file written by ``flexdae.export.export_vtu``, a
+``source`` is a ``.pvd`` file written by ``flexdae.post.export.export_vtu``, a
 folder holding exactly one, a ``Results`` .h5 file, or a ``Results`` object.
-Stresses need the beams (``flexdae.export.beams_from_model``): a .pvd from
+Stresses need the beams (``flexdae.post.export.beams_from_model``): a .pvd from
 ``export_case`` has them; for .h5 and ``Results`` sources pass ``beams=``.
 """
 
@@ -181,7 +181,7 @@ def load_series(
         Keep every ``every``-th time of the source; None: the smallest step
         that keeps at most MAX_FRAMES times.
     beams, geometry : dict, optional
-        Passed to ``flexdae.export.snapshot`` for .h5 and ``Results`` sources.
+        Passed to ``flexdae.post.export.snapshot`` for .h5 and ``Results`` sources.
     label : str, optional
         Name shown over the run in side-by-side videos.
     """
@@ -268,7 +268,7 @@ def _values(shape: Shape, fieldname: str):
         raise InputError(
             f"field {fieldname!r} is not in the data of body {shape.name!r} (cell data: "
             f"{sorted(shape.cell_data)}; point data: {sorted(shape.point_data)}). Element "
-            "forces and stresses need the beams: export with flexdae.export.export_case / "
+            "forces and stresses need the beams: export with flexdae.post.export.export_case / "
             "`flexdae run CASE --export vtu`, or pass beams= (animate --case for .h5 files)"
         )
     if v.ndim == 2:
@@ -687,7 +687,7 @@ def animate(
     labels : sequence of str, optional
         Titles of the runs (default the source names; shown side by side).
     beams, geometry : dict, optional
-        For .h5 / Results sources (see ``flexdae.export.snapshot``).
+        For .h5 / Results sources (see ``flexdae.post.export.snapshot``).
     refine : int
         Points per element of the drawn centre line.
     cmap, clim : optional
