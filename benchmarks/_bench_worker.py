@@ -256,10 +256,14 @@ def run(spec) -> None:
 
 
 def reference(spec) -> None:
-    """The converged reference with flexdae.workprecision's own reference run."""
+    """The converged reference with flexdae's own work-precision reference run."""
     import flexdae as fd
     from cases import slider_crank as sc
-    from flexdae import workprecision as wp
+
+    try:
+        from flexdae.studies import workprecision as wp
+    except ImportError:  # the old code (before flexdae/studies/)
+        from flexdae import workprecision as wp
     from flexdae.scene import resolve
 
     params = resolve(sc.PARAMETERS, spec["params"], CASE)

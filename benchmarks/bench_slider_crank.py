@@ -15,10 +15,10 @@ What is measured
     steps, residual calls, Jacobian calls, and the error against the
     converged reference: max abs and max relative (to the reference's
     amplitude) of the probes ``mid_y_local`` and ``reaction_y_local``, the
-    latter also low-passed (``flexdae.workprecision``'s zero-phase
+    latter also low-passed (``flexdae.studies.workprecision``'s zero-phase
     Butterworth filter at its default cut-off, the filter edges skipped).
-    The errors are ``flexdae.workprecision._errors``; the reference is
-    ``flexdae.workprecision``'s default reference of the slider-crank (its
+    The errors are ``flexdae.studies.compare.errors``; the reference is
+    ``flexdae.studies.workprecision``'s default reference of the slider-crank (its
     reference overrides: 4N1C on 16 elements, ggl) at the tightest of its
     ``REFERENCE_RTOLS`` (1e-10) that succeeds, run by ``workprecision``'s
     own point runner with the same start, output times and t_end, computed
@@ -448,7 +448,7 @@ def print_a(args, configs, results, ref, wp, cutoff):
         e = {}
         if n.probes is not None:
             for pr in PROBES:
-                e[pr] = wp._errors(
+                e[pr] = wp.errors(
                     n.probes["t"], n.probes[pr], ref["t"], ref["probes"][pr], (0.0, None), cutoff
                 )
         m, r = e.get("mid_y_local", {}), e.get("reaction_y_local", {})
@@ -463,11 +463,11 @@ def print_a(args, configs, results, ref, wp, cutoff):
         d, eo = {}, {}
         if o is not None and o.probes is not None:
             for pr in PROBES:
-                eo[pr] = wp._errors(
+                eo[pr] = wp.errors(
                     o.probes["t"], o.probes[pr], ref["t"], ref["probes"][pr], (0.0, None), cutoff
                 )
                 if n.probes is not None:
-                    d[pr] = wp._errors(
+                    d[pr] = wp.errors(
                         n.probes["t"],
                         n.probes[pr],
                         o.probes["t"],
@@ -870,7 +870,7 @@ def main(argv=None) -> None:
     args = parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from cases import slider_crank as sc
-    from flexdae import workprecision as wp
+    from flexdae.studies import workprecision as wp
 
     check_old(args)
     args.rpm = sc.PARAMETERS["rpm"].default

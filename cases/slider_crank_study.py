@@ -18,7 +18,8 @@ import numpy as np
 
 import flexdae as fd
 from flexdae.fem.beam import shape_functions
-from flexdae.workprecision import lowpass as _lowpass
+from flexdae.studies.compare import lowpass as _lowpass
+from flexdae.studies.loader import repo_module
 
 from . import slider_crank as sc
 
@@ -41,7 +42,7 @@ STARTUP = 2e-3  # s
 
 
 def lowpass(t, x, cutoff_hz=LOWPASS_HZ):
-    """Zero-phase 4th-order Butterworth low-pass (``flexdae.workprecision.lowpass``)."""
+    """Zero-phase 4th-order Butterworth low-pass (``flexdae.studies.compare.lowpass``)."""
     return _lowpass(t, x, cutoff_hz)
 
 
@@ -197,7 +198,7 @@ def run_study(out: Path, *, quick: bool = False, echo=print, convergence: bool =
 
 
 def study_figures(runs, out: Path) -> list[Path]:
-    from viz.plot import plot_probes
+    plot_probes = repo_module("viz.plot").plot_probes  # viz/ is loaded by path
 
     labels = {
         "mid_y_local": "mid-span local y deformation [m]",

@@ -6,7 +6,7 @@ Random parameter sets (seeded numpy RNG) mix valid values, borderline ones
 names). Each set must either build a Model or raise a FlexdaeError; a short
 run of some of them must end with Results, a SolverError or another
 FlexdaeError: no other exception type, no crash, no hang. The runs go through
-``flexdae.stress.run_points`` (a worker process each, with a wall-time limit),
+``flexdae.studies.stress.run_points`` (a worker process each, with a wall-time limit),
 which records an unclean exception as "unclean", a dead worker as "crashed"
 and a hang as "timeout".
 """
@@ -20,7 +20,7 @@ import pytest
 
 import cases.slider_crank as sc
 import flexdae as fd
-from flexdae.stress import Point, run_points
+from flexdae.studies.stress import Point, run_points
 
 NAN, INF = float("nan"), float("inf")
 ROD = sc.ROD_LENGTH

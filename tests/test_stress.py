@@ -21,7 +21,7 @@ import time
 import pytest
 
 from flexdae.cli import main as cli_main
-from flexdae.stress import CLEAN, STATUSES, Point, points_for, reproduction, run_points
+from flexdae.studies.stress import CLEAN, STATUSES, Point, points_for, reproduction, run_points
 
 HAVE_SPIN = importlib.util.find_spec("cases.spin_up_beam") is not None
 

@@ -1,4 +1,4 @@
-"""Work-precision study (flexdae.workprecision): errors, references, failures, executors.
+"""Work-precision study (flexdae.studies.workprecision): errors, references, failures, executors.
 
 Two kinds of case:
 - the paper's slider-crank (cases/slider_crank.py) on a small grid, 1N1C,
@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 from cases import slider_crank as sc
-from flexdae.cli import load_case
-from flexdae.cli_wp import add_workprecision_command
+from flexdae.cli.common import load_case
+from flexdae.cli.workprecision import add_workprecision_command
 from flexdae.errors import FlexdaeError, InputError, SolverError
-from flexdae.workprecision import Reference, expand_grid, read_reference, work_precision
+from flexdae.studies.workprecision import Reference, expand_grid, read_reference, work_precision
 
 SMALL_BASE = {"t_end": 0.01, "dt_out": 1e-4}
 SMALL_GRID = {"coords": ["1N1C"], "formulation": ["ggl"], "rtol": [1e-3, 1e-5, 1e-7]}

@@ -3,7 +3,8 @@
 Uses matplotlib's object interface with the Agg canvas (no pyplot, no global
 backend change), so it works without a display and leaves the caller's
 matplotlib state alone. Probe CSV files are those of ``flexdae run --out``:
-header ``t,<probe>,<probe>,...``, one row per output time.
+header ``t,<probe>,<probe>,...``, one row per output time
+(``read_probes_csv`` is ``flexdae.studies.io.read_probes_csv``).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import InputError
+from flexdae.studies.io import read_probes_csv  # the one reader of probe files
 
 from .checks import require
 
@@ -25,34 +27,6 @@ PROBE_UNITS = {
     "slider_x": "m",
     "crank_torque": "N m",
 }
-
-
-def read_probes_csv(path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Read a probes.csv (first column ``t``) into ``(t, {probe: values})``.
-
-    Raises
-    ------
-    InputError
-        If the file is missing, has no ``t`` first column or no data rows.
-    """
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"probe file {str(path)!r} does not exist")
-    with path.open() as f:
-        header = f.readline().strip().lstrip("#").strip()
-    names = [h.strip() for h in header.split(",")]
-    if not names or names[0] != "t":
-        raise InputError(f"{path}: the first column must be 't', the header is {header!r}")
-    try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as e:
-        raise InputError(f"{path}: not a numeric CSV below the header ({e})") from None
-    if data.shape[0] == 0 or data.shape[1] != len(names):
-        raise InputError(
-            f"{path}: {data.shape[1] if data.size else 0} columns of data for "
-            f"{len(names)} header names"
-        )
-    return data[:, 0], {n: data[:, i] for i, n in enumerate(names) if i > 0}
 
 
 def plot_probes(

@@ -15,8 +15,8 @@ error).
 
 The reference is, by default, a run of the same scene at rtol 1e-10 (or the
 tightest of 1e-10, 1e-9, 1e-8 that succeeds) on a finer discretisation
-named per case (``CASE_DEFAULTS`` or the case module's ``WORKPRECISION``
-dict), repeated one decade looser to show its own convergence; or a CSV file
+named by the case module's ``WORKPRECISION`` dict (``case_defaults``),
+repeated one decade looser to show its own convergence; or a CSV file
 with columns ``t`` and probe names (``probes.csv`` from ``flexdae run`` is
 one), linearly interpolated onto each run's output times.
 
@@ -27,30 +27,30 @@ and that run with the reference (the discretisation error).
 Grid points run in-process (``jobs=1``), in a ``ProcessPoolExecutor``
 (``jobs=N``) or on a Dask distributed cluster (``scheduler=ADDRESS``; dask is
 imported only then). A point that raises is recorded as failed with its
-message. Nothing here prints; the CLI (``flexdae.cli_wp``) does.
+message (``flexdae.studies.runner``). Figures: ``flexdae.studies.plots``. Nothing
+here prints; the CLI (``flexdae.cli.workprecision``) does.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib
-import importlib.util
-import itertools
 import logging
 import math
-import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from flexdae.errors import FlexdaeError, InputError, SolverError
+from flexdae.errors import InputError, SolverError
+from flexdae.studies import runner
+from flexdae.studies.compare import ERROR_KEYS, errors, lowpass, lowpass_edge
+from flexdae.studies.grid import RTOLS, TOL_KEY, config_label, expand_grid
+from flexdae.studies.io import csv_value, read_probes_csv
+from flexdae.studies.loader import import_case
 
 __all__ = [
-    "CASE_DEFAULTS",
     "REFERENCE_RTOLS",
     "Reference",
     "WorkPrecision",
@@ -60,62 +60,19 @@ __all__ = [
     "lowpass_edge",
     "read_reference",
     "work_precision",
-    "write_plots",
 ]
 
 logger = logging.getLogger(__name__)
 
-RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 REFERENCE_RTOLS = (1e-10, 1e-9, 1e-8)  # tried tightest first
-TOL_KEY = "rtol"  # the grid axis along which a configuration's points lie
-
-# Per-case defaults, keyed by the case module's short name. A case module may
-# instead define ``WORKPRECISION`` with the same keys (it takes precedence).
-#   base, quick_base: parameters of every run (the grid overrides them)
-#   grid, quick_grid: the axes (Cartesian product) or a list of points
-#   reference: parameter overrides of the converged reference run
-#   reference_note: why that reference is converged (goes to the report)
-CASE_DEFAULTS: dict[str, dict] = {
-    "slider_crank": {
-        "base": {"dt_out": 1e-4},
-        "grid": {
-            "formulation": ("index3", "ggl"),
-            "coords": ("1A", "1C", "1N", "1N1A", "1N1C", "Nodal", "2N", "4N1C"),
-            "rtol": RTOLS,
-        },
-        "quick_base": {"dt_out": 1e-4, "t_end": 0.025},
-        "quick_grid": {
-            "formulation": ("index3", "ggl"),
-            "coords": ("1N1C", "1N"),
-            "rtol": (1e-3, 1e-5, 1e-7),
-        },
-        "reference": {"coords": "4N1C", "elements": 16, "formulation": "ggl"},
-        "reference_note": (
-            "modal 4N1C on 16 elements (the load at L/4). In the slider-crank study's "
-            "convergence table (flexdae study slider-crank, report.md) 4N1C agrees with Nodal "
-            "coordinates on the same 16 elements to a few 1e-5 in the peak mid-span deflection, "
-            "while the 16-element mesh itself is a few 1e-3 below the mesh-converged value: "
-            "deflection errors below that level are not resolved by this reference. Modal sets "
-            "carry no axial vibration: raw reaction errors of Nodal runs contain their ~2.7 kHz "
-            "axial ringing; compare the low-passed errors for those"
-        ),
-        "notes": (
-            "slider-crank, Nodal runs: at dt_out 1e-4 s the model's higher axial modes alias "
-            "into the low-pass band; use --set dt_out=2e-5 when the low-passed Nodal reactions "
-            "matter",
-        ),
-    },
-}
-
-_ERROR_KEYS = ("max_abs", "rms_abs", "max_rel", "rms_rel")
 # every error column of a row: against the reference (raw and low-passed), the
 # time-integration error (ti_: against the set's own tightest run) and the
 # discretisation error (disc_: that tight run against the reference)
 _METRIC_KEYS = (
     "ref_amplitude",
-    *_ERROR_KEYS,
+    *ERROR_KEYS,
     "lp_ref_amplitude",
-    *(f"lp_{k}" for k in _ERROR_KEYS),
+    *(f"lp_{k}" for k in ERROR_KEYS),
     "ti_max_rel",
     "ti_rms_rel",
     "ti_lp_max_rel",
@@ -125,75 +82,21 @@ _METRIC_KEYS = (
 _STAT_KEYS = ("steps", "residual_calls", "jacobian_calls")
 
 
-# -- small pieces -----------------------------------------------------------------
-def lowpass(t, x, cutoff_hz: float) -> np.ndarray:
-    """Zero-phase 4th-order Butterworth low-pass of ``x(t)`` (scipy.signal.filtfilt).
-
-    The same filter as ``cases.slider_crank_study.lowpass``. Non-uniform
-    samples are resampled onto a uniform grid of the same size and back.
-
-    Parameters
-    ----------
-    t : ndarray, shape (T,) [s]
-    x : ndarray, shape (T,)
-    cutoff_hz : float [Hz]; capped at 0.99 x the Nyquist frequency.
-
-    Returns
-    -------
-    ndarray, shape (T,), or all NaN when T is too short for filtfilt (T <= 15).
-    """
-    from scipy.signal import butter, filtfilt
-
-    t = np.asarray(t, float)
-    x = np.asarray(x, float)
-    if t.size <= 15:
-        return np.full_like(x, np.nan)
-    dt = np.diff(t)
-    uniform = np.ptp(dt) <= 1e-6 * dt.mean()
-    tu = t if uniform else np.linspace(t[0], t[-1], t.size)
-    xu = x if uniform else np.interp(tu, t, x)
-    fs = 1.0 / (tu[1] - tu[0])
-    b, a = butter(4, min(cutoff_hz / (fs / 2), 0.99))
-    y = filtfilt(b, a, xu)
-    return y if uniform else np.interp(t, tu, y)
-
-
-def expand_grid(grid) -> list[dict]:
-    """Grid points as parameter dicts.
-
-    ``grid`` is a mapping name -> sequence of values (Cartesian product, in
-    the mapping's order, last name fastest) or a sequence of dicts (explicit
-    points, e.g. to pair ``coords="Nodal"`` with several ``elements``).
-    """
-    if isinstance(grid, Mapping):
-        names = list(grid)
-        axes = []
-        for name in names:
-            vals = grid[name]
-            if isinstance(vals, str) or not isinstance(vals, Sequence):
-                vals = (vals,)
-            if len(vals) == 0:
-                raise InputError(f"work_precision: grid axis {name!r} has no values")
-            axes.append(tuple(vals))
-        return [dict(zip(names, combo)) for combo in itertools.product(*axes)]
-    points = [dict(p) for p in grid]
-    if not points or not all(isinstance(p, dict) for p in grid):
-        raise InputError(
-            "work_precision: grid must be a mapping name -> values or a non-empty list of "
-            f"dicts, got {grid!r}"
-        )
-    return points
-
-
 def case_defaults(module, *, quick: bool = False) -> dict:
     """Base parameters, grid, reference overrides and note for a case module.
 
-    From the module's ``WORKPRECISION`` dict, else ``CASE_DEFAULTS`` under the
-    module's short name, else a generic grid: ``formulation`` (if the case
-    has one) x ``rtol``, with the reference at the same discretisation.
+    The case declares them in a module-level ``WORKPRECISION`` dict:
+
+    - ``base``, ``quick_base``: parameters of every run (the grid overrides them);
+    - ``grid``, ``quick_grid``: the axes (Cartesian product) or a list of points;
+    - ``reference``: parameter overrides of the converged reference run;
+    - ``reference_note``: why that reference is converged (goes to the report);
+    - ``notes``: further lines for the report.
+
+    A case without one gets a generic grid: ``formulation`` (if the case has
+    one) x ``rtol``, with the reference at the same discretisation.
     """
-    short = module.__name__.rsplit(".", 1)[-1]
-    spec = getattr(module, "WORKPRECISION", None) or CASE_DEFAULTS.get(short)
+    spec = getattr(module, "WORKPRECISION", None)
     params = module.PARAMETERS
     if spec is None:
         grid = {}
@@ -217,16 +120,6 @@ def case_defaults(module, *, quick: bool = False) -> dict:
         "reference_note": spec.get("reference_note", ""),
         "notes": tuple(spec.get("notes", ())),
     }
-
-
-def _config_label(point: Mapping) -> str:
-    """Label of a configuration: the grid point without its rtol."""
-    parts = []
-    for k, v in point.items():
-        if k == TOL_KEY:
-            continue
-        parts.append(str(v) if k in ("formulation", "coords") else f"{k}={v}")
-    return " ".join(parts) or "run"
 
 
 def _decade(x: float) -> int:
@@ -301,31 +194,9 @@ def read_reference(path) -> Reference:
     a file.
     """
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"reference file {str(path)!r} does not exist")
-    with path.open(newline="") as f:
-        header = next(csv.reader(f), None)
-    if not header:
-        raise InputError(f"reference file {str(path)!r} is empty; write a header t,probe,...")
-    names = [h.strip() for h in header]
-    if "t" not in names:
-        raise InputError(
-            f"reference file {str(path)!r} has no column 't' (columns: {names}); "
-            "write a header t,probe1,probe2,..."
-        )
-    try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as exc:
-        raise InputError(f"reference file {str(path)!r} does not parse as numbers: {exc}") from None
-    if data.shape[1] != len(names):
-        raise InputError(
-            f"reference file {str(path)!r}: {data.shape[1]} columns of data, "
-            f"{len(names)} names in the header"
-        )
-    if not np.all(np.isfinite(data)):
+    t, cols = read_probes_csv(path, what="reference file")
+    if not np.all(np.isfinite(t)) or not all(np.all(np.isfinite(v)) for v in cols.values()):
         raise InputError(f"reference file {str(path)!r} contains non-finite values")
-    cols = {n: data[:, i] for i, n in enumerate(names)}
-    t = cols.pop("t")
     if np.any(np.diff(t) <= 0):
         raise InputError(f"reference file {str(path)!r}: column t must be strictly increasing")
     return Reference(t=t, probes=cols, description=f"file {path}")
@@ -336,77 +207,7 @@ def _covers(ref: Reference, t0: float, t1: float) -> bool:
     return ref.t[0] <= t0 + eps and ref.t[-1] >= t1 - eps
 
 
-# -- errors -------------------------------------------------------------------------------
-def lowpass_edge(cutoff_hz: float) -> float:
-    """Width [s] skipped at both ends of a record for the low-passed errors.
-
-    ``filtfilt`` pads the record by odd reflection, so the filtered signal
-    keeps its end values: a large error at the first or last sample (e.g. a
-    reaction still ringing there) stays unfiltered over a few periods of the
-    cut-off. Two periods are skipped.
-    """
-    return 2.0 / cutoff_hz
-
-
-def _errors(t, x, t_ref, x_ref, window, cutoff_hz) -> dict:
-    """Errors of ``x(t)`` against ``x_ref(t_ref)`` interpolated onto ``t``.
-
-    Raw and low-passed (the filter acts on the error, x - x_ref, over the
-    samples the reference covers; it is linear, so this is the difference of
-    the filtered signals). Relative errors divide by max |ref| over the
-    window (low-passed: max |lowpass(ref)|). The low-passed measures skip
-    ``lowpass_edge(cutoff_hz)`` at both ends of the record as well.
-    """
-    t = np.asarray(t, float)
-    eps = 1e-9 * max(abs(t_ref[-1] - t_ref[0]), 1e-300)
-    cov = (t >= t_ref[0] - eps) & (t <= t_ref[-1] + eps)
-    tc = t[cov]
-    xr = np.interp(tc, t_ref, x_ref)
-    e = np.asarray(x, float)[cov] - xr
-    lo, hi = window
-    w = (tc >= lo - eps) & (tc <= (np.inf if hi is None else hi + eps))
-    out = {}
-    if tc.size:
-        edge = lowpass_edge(cutoff_hz)
-        w_lp = w & (tc >= tc[0] + edge - eps) & (tc <= tc[-1] - edge + eps)
-    else:
-        w_lp = w
-    for prefix, mask, err, ref in (
-        ("", w, e, xr),
-        ("lp_", w_lp, lowpass(tc, e, cutoff_hz), lowpass(tc, xr, cutoff_hz)),
-    ):
-        if not mask.any():
-            out.update({f"{prefix}{k}": math.nan for k in ("ref_amplitude", *_ERROR_KEYS)})
-            continue
-        ew = err[mask]
-        amp = float(np.max(np.abs(ref[mask])))
-        mx = float(np.max(np.abs(ew)))
-        rms = float(np.sqrt(np.mean(ew**2)))
-        out[f"{prefix}ref_amplitude"] = amp
-        out[f"{prefix}max_abs"] = mx
-        out[f"{prefix}rms_abs"] = rms
-        out[f"{prefix}max_rel"] = mx / amp if amp > 0 else math.nan
-        out[f"{prefix}rms_rel"] = rms / amp if amp > 0 else math.nan
-    return out
-
-
 # -- running one point (in a worker) ------------------------------------------------
-def _import_case(name: str, file: str | None):
-    """The case module by name (already imported, importable) or from its file."""
-    if name in sys.modules:
-        return sys.modules[name]
-    try:
-        return importlib.import_module(name)
-    except ImportError:
-        if not file or not Path(file).exists():
-            raise
-    spec = importlib.util.spec_from_file_location(name, file)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 def _run_point(case_name: str, case_file: str | None, params: dict, repeat: int) -> dict:
     """Run one grid point ``repeat`` times; picklable record, never raises.
 
@@ -416,7 +217,7 @@ def _run_point(case_name: str, case_file: str | None, params: dict, repeat: int)
     rec = {"params": params, "status": "ok", "message": "", "t": None, "probes": None}
     walls, builds, posts = [], [], []
     try:
-        module = _import_case(case_name, case_file)
+        module = import_case(case_name, case_file)
         for k in range(repeat):
             res = module.run(**params)
             if not getattr(res, "success", True):
@@ -588,7 +389,7 @@ class WorkPrecision:
             w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
             w.writeheader()
             for r in self.rows:
-                w.writerow({k: _csv_value(r.get(k)) for k in cols})
+                w.writerow({k: csv_value(r.get(k)) for k in cols})
         return path
 
     def report(self) -> str:
@@ -604,6 +405,8 @@ class WorkPrecision:
         out.mkdir(parents=True, exist_ok=True)
         paths = {"csv": self.to_csv(out / "workprecision.csv"), "png": []}
         try:
+            from flexdae.studies.plots import write_plots
+
             paths["png"] = write_plots(self, out)
         except ImportError:
             logger.warning("matplotlib not installed: work-precision plots skipped")
@@ -636,101 +439,31 @@ def _csv_columns(grid_keys) -> list[str]:
     ]
 
 
-def _csv_value(v):
-    if isinstance(v, float):
-        return "" if not math.isfinite(v) else f"{v:.6g}"
-    return "" if v is None else v
-
-
 # -- orchestration ----------------------------------------------------------------------
-def _executor(jobs: int, scheduler):
-    """(executor or None, description, closer)."""
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise FlexdaeError(
-                "work_precision: scheduler= needs Dask distributed, which is not installed; "
-                "pip install dask distributed (or run with --jobs N for local processes)"
-            ) from None
-        if isinstance(scheduler, str):
-            client = Client(scheduler)
-            close = client.close
-            where = f"dask scheduler {scheduler}"
-        else:  # a distributed.Client the caller owns
-            client = scheduler
-            close = None
-            where = f"dask client {getattr(client, 'scheduler', client)}"
-        ex = client.get_executor(pure=False)
-
-        def closer(wait=True):
-            ex.shutdown(wait=wait)
-            if close is not None:
-                close()
-
-        return ex, where, closer
-    if jobs == 1:
-        return None, "in-process", lambda wait=True: None
-    ex = ProcessPoolExecutor(max_workers=jobs)
-
-    def closer(wait=True):
-        ex.shutdown(wait=wait, cancel_futures=not wait)
-
-    return ex, f"ProcessPoolExecutor({jobs} processes)", closer
-
-
 def _gather(tasks, case_name, case_file, executor, progress, abort=None):
-    """Run ``tasks`` (list of (key, params, repeat)); records by key.
+    """Run ``tasks`` (list of (key, params, repeat)) with ``runner.gather``; records by key.
 
     Failures, including a lost worker, become records with status "failed".
-    ``abort(records)`` is asked after each point; an exception it returns is
-    raised at once, the points not yet started being cancelled.
+    ``abort(records)`` is asked after each point (see ``runner.gather``).
     """
-    records = {}
-    n = len(tasks)
-    done = 0
 
-    def finish(key, rec):
-        nonlocal done
-        done += 1
-        records[key] = rec
+    def lost(key, args, exc):
+        return {
+            "params": args[2],
+            "status": "failed",
+            "message": f"{type(exc).__name__}: {exc}",
+            "t": None,
+            "probes": None,
+            "stats": {k: math.nan for k in _STAT_KEYS},
+        }
+
+    def finish(key, rec, done, n):
         logger.info("[%d/%d] %s: %s %s", done, n, key, rec["status"], rec["stats"].get("wall_time"))
         if progress is not None:
             progress({"key": key, "done": done, "total": n, **rec})
 
-    if executor is None:
-        for key, params, repeat in tasks:
-            finish(key, _run_point(case_name, case_file, params, repeat))
-            stop = abort(records) if abort is not None else None
-            if stop is not None:
-                raise stop
-        return records
-    futures: dict[Future, tuple] = {}
-    for key, params, repeat in tasks:
-        futures[executor.submit(_run_point, case_name, case_file, params, repeat)] = (
-            key,
-            params,
-        )
-    for fut in as_completed(futures):
-        key, params = futures[fut]
-        try:
-            rec = fut.result()
-        except Exception as exc:  # noqa: BLE001 - a lost worker fails the point, not the study
-            rec = {
-                "params": params,
-                "status": "failed",
-                "message": f"{type(exc).__name__}: {exc}",
-                "t": None,
-                "probes": None,
-                "stats": {k: math.nan for k in _STAT_KEYS},
-            }
-        finish(key, rec)
-        stop = abort(records) if abort is not None else None
-        if stop is not None:
-            for f in futures:
-                f.cancel()
-            raise stop
-    return records
+    calls = [(key, (case_name, case_file, params, repeat)) for key, params, repeat in tasks]
+    return runner.gather(calls, _run_point, executor, lost=lost, finish=finish, abort=abort)
 
 
 def _decade_looser(tol: float) -> float:
@@ -846,7 +579,7 @@ def work_precision(
         point = {k: params[k] for k in point}
         points[i] = point
         tasks.append((("grid", i), params, repeat))
-    labels = [(_config_label(p), p.get(TOL_KEY)) for p in points]
+    labels = [(config_label(p), p.get(TOL_KEY)) for p in points]
     if len(set(labels)) != len(labels):
         raise InputError("work_precision: the grid has repeated points")
 
@@ -890,7 +623,7 @@ def work_precision(
             return _no_reference(name, tols, done)
         return None
 
-    executor, where, close = _executor(jobs, scheduler)
+    executor, where, close = runner.pool(jobs, scheduler, who="work_precision")
     try:
         # reference first: it is the longest run
         records = _gather(ref_tasks + tasks, name, case_file, executor, progress, abort)
@@ -911,7 +644,7 @@ def work_precision(
             {
                 "point": point,
                 "params": rec["params"],
-                "config": _config_label(point),
+                "config": config_label(point),
                 TOL_KEY: rec["params"].get(TOL_KEY),
                 "status": rec["status"],
                 "message": rec["message"],
@@ -982,7 +715,7 @@ def _reference_from_runs(
         ladder[t_other] = {}
         for p, x in rec["probes"].items():
             if p in main["probes"]:
-                e = _errors(rec["t"], x, main["t"], main["probes"][p], win, cutoff_hz)
+                e = errors(rec["t"], x, main["t"], main["probes"][p], win, cutoff_hz)
                 ladder[t_other][p] = {k: e[k] for k in ("max_rel", "rms_rel", "lp_max_rel")}
     sc = ladder.get(check_rtol)
     desc = f"run of {name} at " + ", ".join(
@@ -1075,20 +808,16 @@ def _rows(runs, ref: Reference, probes, grid_keys, win, cutoff_hz) -> list[dict]
         for p in probes:
             row = dict(base, probe=p)
             if run["status"] == "ok":
-                row.update(
-                    _errors(run["t"], run["probes"][p], ref.t, ref.probes[p], win, cutoff_hz)
-                )
+                row.update(errors(run["t"], run["probes"][p], ref.t, ref.probes[p], win, cutoff_hz))
                 if tr is not None and tr is not run:
-                    e = _errors(
-                        run["t"], run["probes"][p], tr["t"], tr["probes"][p], win, cutoff_hz
-                    )
+                    e = errors(run["t"], run["probes"][p], tr["t"], tr["probes"][p], win, cutoff_hz)
                     row.update(
                         ti_max_rel=e["max_rel"],
                         ti_rms_rel=e["rms_rel"],
                         ti_lp_max_rel=e["lp_max_rel"],
                     )
             if tr is not None:
-                d = _errors(tr["t"], tr["probes"][p], ref.t, ref.probes[p], win, cutoff_hz)
+                d = errors(tr["t"], tr["probes"][p], ref.t, ref.probes[p], win, cutoff_hz)
                 row.update(disc_max_rel=d["max_rel"], disc_lp_max_rel=d["lp_max_rel"])
             for k in _METRIC_KEYS:
                 row.setdefault(k, math.nan)
@@ -1250,83 +979,3 @@ def _report(wp: WorkPrecision) -> str:
             "",
         ]
     return "\n".join(L)
-
-
-def write_plots(wp: WorkPrecision, out) -> list[Path]:
-    """One PNG per probe: max relative error vs IDA wall time, log-log.
-
-    Three panels: against the reference (raw; low-passed) and against the
-    configuration's own tightest run (time-integration error). One line per
-    configuration (colour: the configuration without its formulation; solid:
-    ggl, dashed: index3), points labelled by rtol; the dotted line is the
-    reference's self-convergence level.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
-
-    out = Path(out)
-    paths = []
-    configs = list(dict.fromkeys(r["config"] for r in wp.runs))
-    families = list(dict.fromkeys(_family(r["point"]) for r in wp.runs))
-    fam_of = {r["config"]: _family(r["point"]) for r in wp.runs}
-    form_of = {r["config"]: r["params"].get("formulation") for r in wp.runs}
-    for p in wp.probes:
-        fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), sharex=True)
-        panels = (
-            (axes[0], "max_rel", "vs reference"),
-            (axes[1], "lp_max_rel", f"vs reference, low-passed {wp.cutoff_hz:g} Hz"),
-            (axes[2], "ti_max_rel", "time integration: vs own tightest rtol"),
-        )
-        for ax, metric, title in panels:
-            pts = wp.error(p, metric)
-            for c in configs:
-                sel = [
-                    (run["stats"]["wall_time"], max(err, 1e-16), run["rtol"])
-                    for run, err in pts
-                    if run["config"] == c and math.isfinite(err)
-                ]
-                if not sel:
-                    continue
-                sel.sort(key=lambda s: -(s[2] if s[2] is not None else 0))
-                x, y, tol = zip(*sel)
-                color = f"C{families.index(fam_of[c]) % 10}"
-                style = "--" if form_of[c] == "index3" else "-"
-                ax.loglog(x, y, style, marker="o", ms=4, label=c, color=color)
-                for xi, yi, ti in zip(x, y, tol):
-                    if ti is not None:
-                        ax.annotate(
-                            f"{ti:.0e}",
-                            (xi, yi),
-                            textcoords="offset points",
-                            xytext=(3, 3),
-                            fontsize=6,
-                            color=color,
-                        )
-            sc_metric = "max_rel" if metric == "ti_max_rel" else metric
-            sc = (wp.reference.self_convergence or {}).get(p)
-            if sc and math.isfinite(sc[sc_metric]) and sc[sc_metric] > 0:
-                ax.axhline(sc[sc_metric], color="k", ls=":", lw=1, label="reference self-conv.")
-            ax.set_title(f"{p}: {title}", fontsize=9)
-            ax.set_xlabel("IDA wall time [s]")
-            # few ticks: tick layout dominates the cost of these figures
-            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-            ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
-            ax.yaxis.set_major_locator(LogLocator(base=10, numticks=8))
-            for axis in (ax.xaxis, ax.yaxis):
-                axis.set_minor_locator(NullLocator())
-            ax.grid(True, alpha=0.3)
-        axes[0].set_ylabel("max |error| / max |reference|")
-        axes[2].legend(fontsize=7, loc="best")
-        fig.subplots_adjust(left=0.05, right=0.99, bottom=0.12, top=0.92, wspace=0.18)
-        path = out / f"wp_{p}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
-def _family(point: Mapping) -> str:
-    return _config_label({k: v for k, v in point.items() if k != "formulation"})

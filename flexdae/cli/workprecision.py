@@ -1,6 +1,6 @@
-"""``flexdae workprecision``: the command-line side of ``flexdae.workprecision``.
+"""``flexdae workprecision``: the command-line side of ``flexdae.studies.workprecision``.
 
-``flexdae.cli.build_parser`` calls ``add_workprecision_command(subparsers)``.
+``flexdae.cli.main.build_parser`` calls ``add_workprecision_command(subparsers)``.
 
 Examples::
 
@@ -17,16 +17,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from flexdae.cli.common import load_case, parse_list, parse_sets
 from flexdae.errors import InputError
 
 __all__ = ["add_workprecision_command", "cmd_workprecision"]
-
-
-def _list(text: str) -> list[str]:
-    items = [s.strip() for s in text.split(",") if s.strip()]
-    if not items:
-        raise InputError(f"{text!r}: give a comma-separated list")
-    return items
 
 
 def _window(text: str | None):
@@ -47,7 +41,7 @@ def _grid(args, defaults_grid, params) -> object:
         "elements": args.elements,
         "rtol": args.rtol,
     }
-    given = {k: _list(v) for k, v in axes.items() if v is not None}
+    given = {k: parse_list(v) for k, v in axes.items() if v is not None}
     unknown = [k for k in given if k not in params]
     if unknown:
         raise InputError(
@@ -64,8 +58,7 @@ def _grid(args, defaults_grid, params) -> object:
 
 
 def cmd_workprecision(args) -> None:
-    from flexdae.cli import load_case, parse_sets
-    from flexdae.workprecision import case_defaults, work_precision
+    from flexdae.studies.workprecision import case_defaults, work_precision
 
     module = load_case(args.case)
     defaults = case_defaults(module, quick=args.quick)

@@ -1,8 +1,10 @@
 """``flexdae animate`` and ``flexdae plot``: the command-line side of ``viz``.
 
-``flexdae.cli.build_parser`` calls ``add_export_commands(subparsers)``.
-Nothing here imports pyvista, meshio or matplotlib until a command runs, so
-``flexdae run`` pays for none of them.
+``flexdae.cli.main.build_parser`` calls ``add_export_commands(subparsers)``.
+``viz/`` is the repository's renderer, not an installed package: it is
+loaded by path from the source checkout (``flexdae.studies.loader``) when a
+command runs. Nothing here imports pyvista, meshio or matplotlib until then,
+so ``flexdae run`` pays for none of them.
 
 Examples::
 
@@ -19,7 +21,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from flexdae.cli.common import load_case, parse_sets
 from flexdae.errors import InputError
+from flexdae.studies.loader import repo_module
 
 __all__ = ["add_export_commands", "cmd_animate", "cmd_plot"]
 
@@ -38,7 +42,6 @@ def _case_drawing(args, source):
     """(beams, geometry) from --case for .h5 sources; (None, None) without --case."""
     if not args.case:
         return None, None
-    from flexdae.cli import load_case, parse_sets
     from flexdae.post.export import case_drawing
     from flexdae.scene import resolve
 
@@ -58,8 +61,8 @@ def _default_out(source) -> Path:
 
 
 def cmd_animate(args):
-    from viz.animate import animate, render_frame
-
+    viz_animate = repo_module("viz.animate")
+    animate, render_frame = viz_animate.animate, viz_animate.render_frame
     beams, geometry = _case_drawing(args, args.source)
     out = Path(args.out) if args.out else _default_out(args.source)
     field = None if args.field.lower() == "none" else args.field
@@ -87,7 +90,9 @@ def cmd_animate(args):
 
 
 def cmd_plot(args):
-    from viz.plot import plot_probes, read_probes_csv
+    from flexdae.studies.io import read_probes_csv
+
+    plot_probes = repo_module("viz.plot").plot_probes
 
     paths = [Path(p) for p in args.csv]
     labels = args.labels or [p.parent.name or p.stem for p in paths]

@@ -15,7 +15,7 @@ records for every point what actually happened:
   worker process died without a record: a segfault or the OOM killer);
 - the error type and message, wall time, IDA steps, the time reached, the
   maximum position and velocity constraint drift (``Results.drift``), the
-  energy balance error (``flexdae.energy.energy_balance``, with its
+  energy balance error (``flexdae.post.energy.energy_balance``, with its
   quadrature-error estimate at the output spacing) and the largest elastic
   deflection relative to the body length.
 
@@ -27,32 +27,32 @@ that dies is recorded as ``crashed``: one point never loses the sweep.
 sweep, the reproduction command of every point that did not end cleanly)
 and ``stress.png`` (a heat map per sweep: formulation x value, colour log10 of
 the position drift / body length or of the energy error, failed points
-lettered). Nothing here prints; ``flexdae.cli_stress`` does.
+lettered; ``flexdae.studies.plots``). The sweeps are the case's: a case module
+declares them in ``STRESS_SWEEPS`` (``sweeps_of``). Nothing here prints;
+``flexdae.cli.stress`` does.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib
 import json
 import logging
 import math
-import multiprocessing as mp
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from multiprocessing.connection import wait
 from pathlib import Path
 
 import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, SolverError
-from flexdae.workprecision import _csv_value as _csv
+from flexdae.studies import runner
+from flexdae.studies.io import csv_value as _csv
+from flexdae.studies.loader import load_case
 
 __all__ = [
     "BOUND",
-    "CASES",
     "STATUSES",
     "Point",
     "Stress",
@@ -73,116 +73,6 @@ STATUSES = ("ok", "solver-error", "rejected", "unbounded", "unclean", "timeout",
 CLEAN = ("ok", "solver-error", "rejected")  # what flexdae may do with any input
 FORMULATIONS = ("ggl", "index3")
 
-_ROD = 0.3048  # m, the slider-crank's rod (cases/slider_crank.py ROD_LENGTH)
-_REV = 0.025  # s, one crank revolution at 2400 rpm
-_E_ROD = 2.0e11  # Pa
-_E_SCALES = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4)
-
-
-def _rev(rpm: float) -> float:
-    return 60.0 / rpm
-
-
-# Sweeps per case: name -> list of (label, parameter overrides). Full and quick
-# lists; each point runs with every formulation. "size" is the body length
-# the drifts and deflections are measured against.
-CASES: dict[str, dict] = {
-    "slider_crank": {
-        "module": "cases.slider_crank",
-        "size": _ROD,
-        "base": {"coords": "1N1C", "t_end": _REV, "dt_out": 1e-4, "rtol": 1e-6},
-        "full": {
-            "stiffness": [(f"E x {s:g}", {"youngs_modulus": _E_ROD * s}) for s in _E_SCALES],
-            "speed": [
-                (f"{r:g} rpm", {"rpm": float(r), "t_end": _rev(r), "dt_out": _rev(r) / 250})
-                for r in (300, 1000, 2400, 5000, 10000)
-            ],
-            "mesh": [(f"{n} el", {"elements": n}) for n in (4, 8, 16, 32, 64, 128)],
-            "mesh_nodal": [
-                (f"Nodal {n} el", {"coords": "Nodal", "elements": n})
-                for n in (4, 8, 16, 32, 64, 128)
-            ],
-            # 32 elements, simply supported: 2 x 33 - 3 = 63 DOFs with mass, so up to
-            # 62 normal modes plus the constraint mode fit
-            "modes": [
-                (f"{k}N1C", {"coords": f"{k}N1C", "elements": 32}) for k in (1, 2, 4, 8, 16, 32)
-            ],
-            "end_time": [(f"{k} rev", {"t_end": k * _REV, "dt_out": 1e-4}) for k in (1, 10, 100)],
-            "tolerance": [
-                (f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
-            ],
-            "singular": [
-                ("Lc = 0.99 Lr", {"crank_length": 0.99 * _ROD}),
-                ("Lc = Lr", {"crank_length": _ROD}),
-                ("Lc = Lr, Nodal", {"crank_length": _ROD, "coords": "Nodal"}),
-                ("Lc = Lr from pi/2", {"crank_length": _ROD, "crank_angle0": math.pi / 2}),
-            ],
-            "toggle": [
-                (f"start {name}", {"crank_angle0": a})
-                for name, a in (
-                    ("0", 0.0),
-                    ("pi/2", math.pi / 2),
-                    ("pi", math.pi),
-                    ("3pi/2", 1.5 * math.pi),
-                )
-            ],
-        },
-        "quick": {
-            "stiffness": [(f"E x {s:g}", {"youngs_modulus": _E_ROD * s}) for s in (1e-2, 1.0, 1e4)],
-            "speed": [
-                (f"{r:g} rpm", {"rpm": float(r), "t_end": _rev(r), "dt_out": _rev(r) / 250})
-                for r in (300, 10000)
-            ],
-            "mesh": [(f"{n} el", {"elements": n}) for n in (4, 64)],
-            "mesh_nodal": [("Nodal 4 el", {"coords": "Nodal", "elements": 4, "t_end": _REV / 4})],
-            "modes": [(f"{k}N1C", {"coords": f"{k}N1C", "elements": 32}) for k in (1, 8)],
-            "end_time": [(f"{k} rev", {"t_end": k * _REV}) for k in (1, 4)],
-            "tolerance": [(f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-9)],
-            "singular": [
-                ("Lc = Lr", {"crank_length": _ROD}),
-                ("Lc = Lr from pi/2", {"crank_length": _ROD, "crank_angle0": math.pi / 2}),
-            ],
-            "toggle": [("start pi", {"crank_angle0": math.pi})],
-        },
-    },
-    "spin_up_beam": {
-        # Kane's beam, L = 10 m; base: the case's default coordinates, 5 s of the
-        # 15 s spin-up (the linear model diverges above 1.86 rad/s only later)
-        "module": "cases.spin_up_beam",
-        "size": 10.0,
-        "base": {"t_end": 5.0, "dt_out": 0.01},
-        "full": {
-            "speed": [
-                (f"{w:g} rad/s", {"spin_rate": w, "spin_up_time": 2.0})
-                for w in (1.0, 2.0, 4.0, 10.0, 20.0)
-            ],
-            "stiffening": [
-                (
-                    f"{w:g} rad/s {'stiff' if g else 'linear'}",
-                    {"spin_rate": w, "spin_up_time": 2.0, "geometric_stiffening": g},
-                )
-                for w in (1.0, 4.0, 10.0)
-                for g in (True, False)
-            ],
-            "mesh": [(f"{n} el", {"elements": n}) for n in (4, 10, 20, 40)],
-            "modes": [(c, {"coords": c}) for c in ("1N", "3N", "5N", "9N", "Nodal")],
-            "end_time": [(f"{t:g} s", {"t_end": t}) for t in (5.0, 20.0, 100.0)],
-            "tolerance": [(f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-8, 1e-10)],
-        },
-        "quick": {
-            "stiffening": [
-                (
-                    f"10 rad/s {'stiff' if g else 'linear'}",
-                    {"spin_rate": 10.0, "t_end": 8.0, "geometric_stiffening": g},
-                )
-                for g in (True, False)
-            ],
-            "modes": [(c, {"coords": c}) for c in ("3N", "Nodal")],
-            "tolerance": [(f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-7)],
-        },
-    },
-}
-
 
 @dataclass(frozen=True)
 class Point:
@@ -200,11 +90,37 @@ class Point:
 
 
 def _case_module(case: str):
-    spec = CASES.get(case, {}).get("module", case)
+    """The case module named ``case`` (``flexdae.studies.loader.load_case``)."""
     try:
-        return importlib.import_module(spec)
-    except ImportError as e:
-        raise InputError(f"stress: case {case!r} ({spec}) cannot be imported: {e}") from None
+        return load_case(case, require=())
+    except (InputError, ImportError) as e:
+        raise InputError(f"stress: case {case!r} cannot be imported: {e}") from None
+
+
+def sweeps_of(case: str) -> dict:
+    """The stress sweeps the case module declares (its ``STRESS_SWEEPS``).
+
+    ``STRESS_SWEEPS = {"size": L, "base": {...}, "full": {sweep: [(label,
+    overrides), ...]}, "quick": {...}}``: ``size`` [m] is the body length
+    drifts and deflections are measured against, ``base`` the parameters of
+    every point, ``full`` and ``quick`` the sweeps (each point runs with
+    every formulation).
+    """
+    module = _case_module(case)
+    spec = getattr(module, "STRESS_SWEEPS", None)
+    if spec is None:
+        raise InputError(
+            f"stress: no sweeps for case {case!r}: {getattr(module, '__file__', module)} "
+            "declares no STRESS_SWEEPS (cases/slider_crank.py and cases/spin_up_beam.py do)"
+        )
+    return spec
+
+
+def _size(case: str) -> float:
+    try:
+        return float(sweeps_of(case).get("size", 1.0))
+    except InputError:
+        return 1.0
 
 
 def points_for(
@@ -215,15 +131,13 @@ def points_for(
     formulations=FORMULATIONS,
     base: dict | None = None,
 ) -> list[Point]:
-    """The points of a case's sweeps (``CASES[case]``), each with every formulation.
+    """The points of a case's sweeps (``sweeps_of(case)``), each with every formulation.
 
     Overrides of parameters the case does not declare are dropped (a case that
     has no ``crank_length`` skips that sweep's point), so a sweep table can
     run against an older case file.
     """
-    if case not in CASES:
-        raise InputError(f"stress: no sweeps for case {case!r} (cases: {sorted(CASES)})")
-    spec = CASES[case]
+    spec = sweeps_of(case)
     module = _case_module(case)
     declared = set(getattr(module, "PARAMETERS", {}))
     table = spec["quick" if quick else "full"]
@@ -300,7 +214,7 @@ def run_point(point: Point) -> dict:
     """Run one point in this process; a record (plain data) that never raises."""
     import resource
 
-    size = CASES.get(point.case, {}).get("size", 1.0)
+    size = _size(point.case)
     rec = {
         "case": point.case,
         "sweep": point.sweep,
@@ -370,17 +284,6 @@ def run_point(point: Point) -> dict:
     return rec
 
 
-def _child(conn, point: Point) -> None:
-    try:
-        rec = run_point(point)
-    except BaseException as exc:  # noqa: BLE001 - report, then let the process end
-        rec = {"status": "unclean", "error_type": type(exc).__name__, "message": repr(exc)}
-    try:
-        conn.send(rec)
-    finally:
-        conn.close()
-
-
 def _blank(point: Point, status: str, message: str, wall: float) -> dict:
     return {
         "case": point.case,
@@ -393,13 +296,8 @@ def _blank(point: Point, status: str, message: str, wall: float) -> dict:
         "message": message,
         "wall_time": wall,
         "t_end": _as_float(point.params.get("t_end")),
-        "size": CASES.get(point.case, {}).get("size", 1.0),
+        "size": _size(point.case),
     }
-
-
-def _context():
-    methods = mp.get_all_start_methods()
-    return mp.get_context("fork" if "fork" in methods else "spawn")
 
 
 def run_points(
@@ -423,64 +321,24 @@ def run_points(
         raise InputError(f"stress: jobs must be an integer >= 1, got {jobs!r}")
     if not (isinstance(timeout, int | float) and timeout > 0 and math.isfinite(timeout)):
         raise InputError(f"stress: timeout must be a positive number of seconds, got {timeout!r}")
-    ctx = _context()
-    if warm_up and ctx.get_start_method() == "fork":
+    if warm_up and runner.context().get_start_method() == "fork":
         _warm_up(sorted({p.case for p in points}))
-    todo = list(enumerate(points))
-    running: dict = {}  # conn -> (index, point, process, start)
-    records: dict[int, dict] = {}
-    n = len(points)
 
-    def finish(i, rec):
-        records[i] = rec
+    def finish(rec, done, total):
         if progress is not None:
-            progress({**rec, "done": len(records), "total": n})
+            progress({**rec, "done": done, "total": total})
 
-    while todo or running:
-        while todo and len(running) < jobs:
-            i, point = todo.pop(0)
-            r, w = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(w, point), daemon=True)
-            proc.start()
-            w.close()
-            running[r] = (i, point, proc, time.perf_counter())
-        now = time.perf_counter()
-        next_deadline = min(start + timeout for _, _, _, start in running.values())
-        ready = wait(list(running), timeout=max(0.0, next_deadline - now))
-        for conn in ready:
-            i, point, proc, start = running.pop(conn)
-            try:
-                rec = conn.recv()
-            except (EOFError, OSError):
-                proc.join(5)
-                rec = _blank(
-                    point,
-                    "crashed",
-                    f"worker process ended without a record (exit code {proc.exitcode})",
-                    time.perf_counter() - start,
-                )
-            conn.close()
-            proc.join(5)
-            finish(i, rec)
-        now = time.perf_counter()
-        for conn, (i, point, proc, start) in list(running.items()):
-            if now - start >= timeout:
-                proc.kill()
-                proc.join(5)
-                conn.close()
-                del running[conn]
-                finish(i, _blank(point, "timeout", f"killed after {timeout:g} s", now - start))
-    return [records[i] for i in range(n)]
+    return runner.run_isolated(
+        points, run_point, jobs=jobs, timeout=timeout, lost=_blank, finish=finish
+    )
 
 
 def _warm_up(cases) -> None:
     """Compile the residual once here, so forked workers start warm."""
     for case in cases:
-        if case not in CASES:
-            continue
         try:
             module = _case_module(case)
-            base = dict(CASES[case]["base"])
+            base = dict(sweeps_of(case)["base"])
             base["t_end"] = 10 * base["dt_out"]
             for f in FORMULATIONS:
                 module.run(**{**base, "formulation": f})
@@ -545,6 +403,8 @@ class Stress:
         md = out / "stress.md"
         md.write_text(self.report())
         paths["md"] = md
+        from flexdae.studies.plots import write_heatmap
+
         paths["png"] = write_heatmap(self, out / "stress.png")
         return paths
 
@@ -597,12 +457,14 @@ def stress(
     Parameters
     ----------
     cases : sequence of str
-        Keys of ``CASES`` (``"slider_crank"``, ``"spin_up_beam"``); a case that
-        cannot be imported is skipped with a note.
+        Case names (``"slider_crank"``, ``"spin_up_beam"``: modules of the
+        repository's ``cases/``, or importable modules) whose module declares
+        ``STRESS_SWEEPS`` (``sweeps_of``); a case that cannot be imported is
+        skipped with a note.
     quick : bool
         A handful of points per sweep, short runs (CI: about a minute on 2 cores).
     sweeps : sequence of str, optional
-        Only these sweeps (names as in ``CASES[case]["full"]``).
+        Only these sweeps (names as in ``sweeps_of(case)["full"]``).
     formulations : sequence of str
     jobs : int
         Worker processes run at the same time.
@@ -617,30 +479,30 @@ def stress(
         cases = [cases]
     timeout = (60.0 if quick else 300.0) if timeout is None else timeout
     t0 = time.perf_counter()
-    points, notes, used = [], [], []
+    points, notes = [], []
+    tables = {}  # case -> its STRESS_SWEEPS; a case that cannot be imported is skipped
+    for case in cases:
+        try:
+            tables[case] = sweeps_of(case)
+        except InputError as exc:
+            if "cannot be imported" not in str(exc):
+                raise
+            notes.append(f"{case}: skipped ({exc})")
     if sweeps is not None:
-        known = {s for c in cases if c in CASES for s in CASES[c]["full"]}
+        known = {s for spec in tables.values() for s in spec["full"]}
         missing = [s for s in sweeps if s not in known]
         if missing:
             raise InputError(
                 f"stress: no case has a sweep {missing[0]!r} (sweeps: {', '.join(sorted(known))})"
             )
-    for case in cases:
+    for case, spec in tables.items():
         mine = sweeps
-        if sweeps is not None and case in CASES:
-            mine = [s for s in sweeps if s in CASES[case]["full"]]
+        if sweeps is not None:
+            mine = [s for s in sweeps if s in spec["full"]]
             if not mine:
                 notes.append(f"{case}: has none of the sweeps {', '.join(sweeps)}")
                 continue
-        try:
-            pts = points_for(case, quick=quick, sweeps=mine, formulations=formulations, base=base)
-        except InputError as exc:
-            if "cannot be imported" in str(exc):
-                notes.append(f"{case}: skipped ({exc})")
-                continue
-            raise
-        points += pts
-        used.append(case)
+        points += points_for(case, quick=quick, sweeps=mine, formulations=formulations, base=base)
     records = run_points(points, jobs=jobs, timeout=timeout, progress=progress)
     return Stress(records, quick, jobs, timeout, time.perf_counter() - t0, tuple(notes))
 
@@ -648,7 +510,10 @@ def stress(
 # -- report ----------------------------------------------------------------------------------
 def reproduction(rec: dict) -> str:
     """The ``flexdae run`` command line of a point."""
-    module = CASES.get(rec["case"], {}).get("module", rec["case"])
+    try:
+        module = _case_module(rec["case"]).__name__  # e.g. cases.slider_crank
+    except InputError:
+        module = rec["case"]
     path = module.replace(".", "/") + ".py"
     sets = " ".join(f"--set {k}={_fmt_param(v)}" for k, v in sorted(rec["params"].items()))
     return f"flexdae run {path} {sets}"
@@ -728,80 +593,3 @@ def _report(st: Stress) -> str:
         ]
     lines.append("")
     return "\n".join(lines)
-
-
-_LETTER = {
-    "solver-error": "S",
-    "rejected": "R",
-    "unbounded": "B",
-    "unclean": "U",
-    "timeout": "T",
-    "crashed": "C",
-}
-
-
-def write_heatmap(st: Stress, path) -> Path | None:
-    """Heat map: a row per (case, sweep), columns drift and energy error, cells
-    formulation x sweep value with their log10; failed points grey, lettered."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return None
-    groups = {}
-    for r in st.records:
-        groups.setdefault((r["case"], r["sweep"]), []).append(r)
-    if not groups:
-        return None
-    metrics = (
-        ("drift_position_rel", "log10 max |Phi| / body length", -12, -2),
-        ("energy_error", "log10 energy balance error", -10, 0),
-    )
-    fig, axes = plt.subplots(
-        len(groups),
-        2,
-        figsize=(13, 1.25 * len(groups) + 1.6),
-        squeeze=False,
-        constrained_layout=True,
-    )
-    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")
-    images = [None, None]
-    for g, ((case, sweep), recs) in enumerate(groups.items()):
-        labels = list(dict.fromkeys(r["label"] for r in recs))
-        forms = list(dict.fromkeys(r["formulation"] for r in recs))
-        for m, (key, _title, lo, hi) in enumerate(metrics):
-            ax = axes[g, m]
-            Z = np.full((len(forms), len(labels)), np.nan)
-            text = {}
-            for r in recs:
-                i, j = forms.index(r["formulation"]), labels.index(r["label"])
-                v = r.get(key)
-                ok = r["status"] == "ok" and isinstance(v, float) and math.isfinite(v) and v > 0
-                if ok:
-                    Z[i, j] = math.log10(v)
-                    text[(i, j)] = (f"{Z[i, j]:.1f}", "normal")
-                else:
-                    text[(i, j)] = (_LETTER.get(r["status"], "-"), "bold")
-            images[m] = ax.imshow(
-                np.ma.masked_invalid(Z), cmap=cmap, vmin=lo, vmax=hi, aspect="auto"
-            )
-            for (i, j), (s, weight) in text.items():
-                ax.text(j, i, s, ha="center", va="center", fontsize=7, weight=weight, color="k")
-            ax.set_xticks(range(len(labels)), labels, fontsize=7)
-            ax.set_yticks(range(len(forms)), forms, fontsize=7)
-            ax.set_title(f"{case}: {sweep}", fontsize=8)
-    for m, (_, title, _, _) in enumerate(metrics):
-        fig.colorbar(
-            images[m], ax=axes[:, m].tolist(), orientation="horizontal", shrink=0.8, label=title
-        )
-    fig.suptitle(
-        "flexdae stress (grey: S solver error, R rejected, B unbounded, U unclean, T timeout, "
-        "C crashed)",
-        fontsize=9,
-    )
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

@@ -1,6 +1,6 @@
-"""``flexdae stress``: the command-line side of ``flexdae.stress``.
+"""``flexdae stress``: the command-line side of ``flexdae.studies.stress``.
 
-``flexdae.cli.build_parser`` calls ``add_stress_command(subparsers)``.
+``flexdae.cli.main.build_parser`` calls ``add_stress_command(subparsers)``.
 
 Examples::
 
@@ -14,30 +14,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from flexdae.cli.common import parse_list, parse_sets
 from flexdae.errors import InputError
 
 __all__ = ["add_stress_command", "cmd_stress"]
 
-
-def _list(text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    items = [s.strip() for s in text.split(",") if s.strip()]
-    if not items:
-        raise InputError(f"{text!r}: give a comma-separated list")
-    return items
+DEFAULT_CASES = ("slider_crank", "spin_up_beam")  # of the repository's cases/; missing ones skipped
 
 
 def cmd_stress(args) -> None:
-    from flexdae.cli import parse_sets
-    from flexdae.stress import CASES, stress
+    from flexdae.studies.stress import stress, sweeps_of
 
     if args.quick and args.full:
         raise InputError("--quick and --full exclude each other")
-    cases = [c.replace("-", "_") for c in (args.cases or ["slider_crank", "spin_up_beam"])]
-    unknown = [c for c in cases if c not in CASES]
-    if unknown:
-        raise InputError(f"stress: no sweeps for case {unknown[0]!r} (cases: {sorted(CASES)})")
+    cases = [c.replace("-", "_") for c in (args.cases or DEFAULT_CASES)]
+    if args.cases:  # a case named on the command line must exist and declare sweeps
+        for case in cases:
+            sweeps_of(case)
     base = parse_sets(args.set) or None
 
     def progress(rec):
@@ -55,8 +48,8 @@ def cmd_stress(args) -> None:
     st = stress(
         cases,
         quick=args.quick,
-        sweeps=_list(args.sweep),
-        formulations=_list(args.formulation) or ("ggl", "index3"),
+        sweeps=parse_list(args.sweep),
+        formulations=parse_list(args.formulation) or ("ggl", "index3"),
         jobs=args.jobs,
         timeout=args.timeout,
         base=base,

@@ -1,0 +1,44 @@
+"""The ``flexdae`` parser and entry point: the command modules register their subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from flexdae.cli.run import add_run_command
+from flexdae.cli.stress import add_stress_command
+from flexdae.cli.study import add_study_commands
+from flexdae.cli.viz import add_export_commands
+from flexdae.cli.workprecision import add_workprecision_command
+from flexdae.errors import FlexdaeError
+
+__all__ = ["build_parser", "main"]
+
+DESCRIPTION = (
+    "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress``."
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="flexdae", description=DESCRIPTION)
+    sub = ap.add_subparsers(dest="command", required=True)
+    add_run_command(sub)
+    add_study_commands(sub)
+    add_export_commands(sub)
+    add_workprecision_command(sub)
+    add_stress_command(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except FlexdaeError as e:
+        print(f"flexdae: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

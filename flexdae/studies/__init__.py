@@ -1,0 +1,15 @@
+"""Studies above the core: they import flexdae, flexdae never imports them.
+
+* ``workprecision``: error against cost over a grid of runs of one case;
+* ``stress``: one-at-a-time sweeps to the extremes, every point's outcome
+  recorded;
+
+and what they share: ``loader`` (case modules; the repository's ``cases/``
+and ``viz/`` loaded by path), ``runner`` (how points run: in-process, in a
+process pool or on Dask; one process per point with a wall-time limit),
+``grid`` (parameter grids), ``compare`` (errors against a reference, the
+low-pass), ``io`` (probe CSV files) and ``plots`` (their figures; the only
+module here that imports matplotlib, inside its functions). What a study
+needs of a case (its grid, its sweeps) the case module declares
+(``WORKPRECISION``, ``STRESS_SWEEPS``).
+"""
