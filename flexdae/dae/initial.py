@@ -57,10 +57,8 @@ def check_rank(system, q, t0):
 
 
 def _reference_columns(system):
-    cols = []
-    for s in system.sl:
-        cols.extend(range(s.start, s.start + 3))
-    return np.array(cols)
+    """Indices in q of the frame coordinates (x, y, theta of every body)."""
+    return system.layout.frame_indices
 
 
 def project_positions(system, q, t0, *, cols=None, tol=1e-12, max_iter=50):
@@ -134,12 +132,13 @@ def _quasi_static(system, t0, q, v, *, tol, max_iter):
     if el.size == 0:
         return q, v
     K = np.zeros((system.nq, system.nq))
-    for d, s in zip(system.dyn, system.sl):
-        K[s.start + 3 : s.stop, s.start + 3 : s.stop] = d.K
+    for d, b in zip(system.dyn, system.model.bodies):
+        f = system.layout.elastic_coordinates(b.name)
+        K[f, f] = d.K
     v = v.copy()
     v[el] = 0.0
     args = (system, ref, el, K, tol, max_iter)
-    w = max(1.0, float(np.abs(v[ref[2::3]]).max(initial=0.0)))
+    w = max(1.0, float(np.abs(v[system.layout.theta_indices]).max(initial=0.0)))
     dt = 1e-4 / w  # 1e-4 rad of the fastest frame rotation
     change = np.inf
     for _ in range(20):
@@ -168,11 +167,12 @@ def _too_large(system, q, qf_new, el) -> bool:
     """Whether some flexible body's largest nodal translation exceeds its length."""
     q = q.copy()
     q[el] = qf_new
-    for b, s in zip(system.model.bodies, system.sl):
+    for b in system.model.bodies:
         if b.n_elastic:
             Psi = b.modes.Psi
             trans = Psi[np.arange(Psi.shape[0]) % 3 != 2]
-            if np.abs(trans @ q[s.start + 3 : s.stop]).max() > b.modes.beam.length:
+            qf = q[system.layout.elastic_coordinates(b.name)]
+            if np.abs(trans @ qf).max() > b.modes.beam.length:
                 return True
     return False
 
@@ -183,7 +183,8 @@ def _quasi_static_at(t0, q, v, system, ref, el, K, tol, max_iter):
     q = q.copy()
     nr, ne, nc = ref.size, el.size, system.nc
     change = np.inf
-    stiff = [(s, d.stiff) for d, s in zip(system.dyn, system.sl) if d.stiff is not None]
+    elastic = [system.layout.elastic_coordinates(b.name) for b in system.model.bodies]
+    stiff = [(f, d.stiff) for d, f in zip(system.dyn, elastic) if d.stiff is not None]
     for _ in range(max_iter):
         M = system.mass(q)
         P = system.phi_q(q)
@@ -192,8 +193,7 @@ def _quasi_static_at(t0, q, v, system, ref, el, K, tol, max_iter):
         Kt = K  # with geometric stiffening: its tangent too (a Newton step in q_f)
         if stiff:
             Kt = K.copy()
-            for s, st in stiff:
-                f = slice(s.start + 3, s.stop)
+            for f, st in stiff:
                 Kt[f, f] += st.tangent(q[f])
         A = np.zeros((nr + ne + nc, nr + ne + nc))
         A[:nr, :nr] = M[np.ix_(ref, ref)]

@@ -7,7 +7,7 @@ index arithmetic: it hands out named slices (body "rod": coordinates, joint
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,7 +21,10 @@ from flexdae.mbs.forces import Force
 class StateLayout:
     """Where everything lives in q (generalized coordinates) and lambda.
 
-    The DAE state is y = [q, v, lambda] (index 3) or [q, v, lambda, mu] (GGL).
+    The DAE state is y = [q, v, lambda] (index 3) or [q, v, lambda, mu] (GGL);
+    v has the layout of q. Each body's coordinates are its frame (R_x, R_y,
+    theta) followed by its elastic coordinates q_f (Shabana's floating frame
+    of reference); what a q_f means in nodal terms (Psi) stays with the body.
 
     Attributes
     ----------
@@ -30,6 +33,19 @@ class StateLayout:
     joints : dict[str, slice]
         Slice of each constraint's multipliers in lambda.
     nq, nc : int
+        Number of coordinates and of constraint rows.
+    coord_names, row_names : tuple of str
+        Names of the coordinates (``"rod.theta"``) and of the constraint rows.
+    frames : dict[str, slice]
+        Slice of each body's frame coordinates (R_x, R_y, theta) in q.
+    elastic : dict[str, slice]
+        Slice of each body's elastic coordinates q_f in q (empty for rigid bodies).
+    thetas : dict[str, int]
+        Index of each body's frame angle theta in q.
+    translation_mask, angle_mask, elastic_mask : ndarray of bool, shape (nq,)
+        Which coordinates are frame translations [m], frame angles [rad] and
+        elastic coordinates (modal units); together they cover q once.
+        Read-only.
     """
 
     bodies: dict
@@ -38,35 +54,96 @@ class StateLayout:
     nc: int
     coord_names: tuple
     row_names: tuple
+    frames: dict = field(default_factory=dict)
+    elastic: dict = field(default_factory=dict)
+    thetas: dict = field(default_factory=dict)
+    translation_mask: np.ndarray = field(default=None, repr=False)
+    angle_mask: np.ndarray = field(default=None, repr=False)
+    elastic_mask: np.ndarray = field(default=None, repr=False)
+
+    def __post_init__(self):
+        # the per-body slices follow from ``bodies`` (frame first, 3 coordinates)
+        frames = {n: slice(s.start, s.start + 3) for n, s in self.bodies.items()}
+        elastic = {n: slice(s.start + 3, s.stop) for n, s in self.bodies.items()}
+        thetas = {n: s.start + 2 for n, s in self.bodies.items()}
+        masks = {k: np.zeros(self.nq, dtype=bool) for k in ("translation", "angle", "elastic")}
+        for n, s in self.bodies.items():
+            masks["translation"][s.start : s.start + 2] = True
+            masks["angle"][thetas[n]] = True
+            masks["elastic"][elastic[n]] = True
+        for k, m in masks.items():
+            m.flags.writeable = False
+            object.__setattr__(self, f"{k}_mask", m)
+        object.__setattr__(self, "frames", frames)
+        object.__setattr__(self, "elastic", elastic)
+        object.__setattr__(self, "thetas", thetas)
 
     def size(self, formulation: str) -> int:
+        """Number of DAE variables: 2 nq + nc (index 3) or 2 nq + 2 nc (GGL)."""
         return 2 * self.nq + self.nc * (2 if formulation == "ggl" else 1)
 
     def q(self) -> slice:
+        """Slice of the coordinates q in the DAE state y."""
         return slice(0, self.nq)
 
     def v(self) -> slice:
+        """Slice of the velocities v in y."""
         return slice(self.nq, 2 * self.nq)
 
     def lam(self) -> slice:
+        """Slice of the multipliers lambda in y."""
         return slice(2 * self.nq, 2 * self.nq + self.nc)
 
     def mu(self) -> slice:
+        """Slice of the GGL multipliers mu in y (GGL only)."""
         return slice(2 * self.nq + self.nc, 2 * self.nq + 2 * self.nc)
 
     def body(self, name: str) -> slice:
+        """Slice of body ``name``'s coordinates in q."""
+        return self._lookup(self.bodies, name)
+
+    def frame(self, name: str) -> slice:
+        """Slice of body ``name``'s frame coordinates (R_x, R_y, theta) in q."""
+        return self._lookup(self.frames, name)
+
+    def elastic_coordinates(self, name: str) -> slice:
+        """Slice of body ``name``'s elastic coordinates q_f in q (empty if rigid)."""
+        return self._lookup(self.elastic, name)
+
+    def theta(self, name: str) -> int:
+        """Index of body ``name``'s frame angle in q."""
+        return self._lookup(self.thetas, name)
+
+    @property
+    def frame_indices(self) -> np.ndarray:
+        """Indices in q of all frame coordinates, body by body (x, y, theta)."""
+        return np.flatnonzero(~self.elastic_mask)
+
+    @property
+    def elastic_indices(self) -> np.ndarray:
+        """Indices in q of all elastic coordinates."""
+        return np.flatnonzero(self.elastic_mask)
+
+    @property
+    def theta_indices(self) -> np.ndarray:
+        """Indices in q of the frame angles, in body order."""
+        return np.flatnonzero(self.angle_mask)
+
+    def _lookup(self, table, name):
         try:
-            return self.bodies[name]
+            return table[name]
         except KeyError:
             raise ModelError(f"no body {name!r} (bodies: {sorted(self.bodies)})") from None
 
     def joint(self, name: str) -> slice:
+        """Slice of joint ``name``'s multipliers in lambda."""
         try:
             return self.joints[name]
         except KeyError:
             raise ModelError(f"no joint {name!r} (joints: {sorted(self.joints)})") from None
 
     def state_names(self, formulation: str) -> list[str]:
+        """Names of the DAE variables, in the order of y."""
         names = [f"q[{c}]" for c in self.coord_names] + [f"v[{c}]" for c in self.coord_names]
         names += [f"Phi[{r}]" for r in self.row_names]
         if formulation == "ggl":
