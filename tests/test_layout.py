@@ -76,12 +76,15 @@ def test_a_missing_repository_folder_is_named(monkeypatch, tmp_path):
 
 
 def test_load_case_from_a_file_and_by_name(monkeypatch):
+    """By name: the repository's cases/slider_crank.py (imported as cases.slider_crank,
+    or as slider_crank where a test has put cases/ itself on sys.path)."""
     monkeypatch.delitem(sys.modules, "slider_crank", raising=False)
+    case_file = (ROOT / "cases" / "slider_crank.py").resolve()
     by_name = loader.load_case("slider-crank")
-    assert by_name.__name__ == "cases.slider_crank"  # the repository's cases/slider_crank.py
-    by_file = loader.load_case(str(ROOT / "cases" / "slider_crank.py"))
+    assert Path(by_name.__file__).resolve() == case_file
+    by_file = loader.load_case(str(case_file))
     assert by_file.__name__ == "slider_crank"  # a file is imported under its stem
-    assert by_file.__file__ == by_name.__file__
+    assert Path(by_file.__file__).resolve() == case_file
     monkeypatch.delitem(sys.modules, "slider_crank")
     with pytest.raises(InputError, match="does not exist"):
         loader.load_case("cases/nothing_here.py")
