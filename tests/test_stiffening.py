@@ -48,12 +48,6 @@ def nodal_set(elements: int):
     return mode_set(rod(elements), "Nodal")
 
 
-def all_sparse(monkeypatch) -> None:
-    """Make VonKarman store Du, Dv sparse and use sparse tangent products."""
-    monkeypatch.setattr(stiffening, "SPARSE_MAX_DENSITY", 1.0)
-    monkeypatch.setattr(stiffening, "GRAM_MAX_DENSITY", 1.0)
-
-
 def nodal_dofs(ms) -> np.ndarray:
     """Global DOF index of each coordinate of a "Nodal" set, shape (m,)."""
     return np.array([parse_dof(lab, ms.beam.n_nodes) for lab in ms.labels])
@@ -101,14 +95,13 @@ SETS_FOR_DERIVATIVES = [
     (16, "consistent", "Nodal"),
     (8, "lumped", "3N1C(9x)"),
     (4, "lumped", "1N2C(2y,5x)"),
-    (64, "lumped", "Nodal"),  # m = 127: Du sparse, Dv dense
-    (64, "lumped", "sparse"),  # the same, Du, Dv and the tangent products sparse
+    (64, "lumped", "Nodal"),  # m = 127
 ]
 
 
 @pytest.mark.parametrize("membrane", ["element", "pointwise"])
 @pytest.mark.parametrize("elements, mass, spec", SETS_FOR_DERIVATIVES)
-def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, membrane, monkeypatch):
+def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, membrane):
     """force = d energy / dq and tangent = d force / dq by central differences.
 
     The energy is a quartic polynomial in q, so with the step h_j = 1e-4 |q_j|
@@ -116,11 +109,8 @@ def test_force_is_gradient_and_tangent_is_jacobian(elements, mass, spec, membran
     ~1e-8 of the derivative; the tolerance 1e-6 (the brief's) leaves room for
     round-off (measured 1e-9 .. 5e-8).
     """
-    if spec == "sparse":
-        all_sparse(monkeypatch)
     ms = nodal_set(elements) if elements == 64 else mode_set(rod(elements, mass), spec)
     vk = VonKarman(ms, membrane=membrane)
-    assert stiffening.sp.issparse(vk.Dv) == (spec == "sparse")
     q = smooth_state(ms, np.random.default_rng(elements))
     h = 1e-4 * np.maximum(np.abs(q), 1e-3 * np.abs(q).max())
     steps = np.diag(h)
@@ -368,12 +358,10 @@ def test_modal_force_is_projection_of_nodal_force(spec):
 # 7. many states at once; storage paths
 # ---------------------------------------------------------------------------
 @pytest.mark.parametrize(
-    "elements, spec", [(4, "1N1C(5x)"), (16, "Nodal"), (64, "Nodal"), (64, "sparse")]
+    "elements, spec", [(4, "1N1C(5x)"), (16, "Nodal"), (64, "Nodal")]
 )
-def test_many_equals_per_row(elements, spec, monkeypatch):
+def test_many_equals_per_row(elements, spec):
     """force_many / energy_many = the per-row calls, to 1e-12 relative."""
-    if spec == "sparse":
-        all_sparse(monkeypatch)
     ms = nodal_set(elements) if elements == 64 else mode_set(rod(elements), spec)
     vk = VonKarman(ms)
     rng = np.random.default_rng(11)
@@ -386,27 +374,21 @@ def test_many_equals_per_row(elements, spec, monkeypatch):
         assert U[t] == pytest.approx(vk.energy(QF[t]), rel=1e-12)
 
 
-def test_sparse_and_dense_storage_agree(monkeypatch):
-    """The 64-element Nodal set (m = 127) stored dense, as by default (Du
-    sparse) and all sparse: the same force, tangent and energy to round-off
-    (1e-12), the dropped condensation tails (below 1e-15 of each row's
-    maximum) included."""
-    ms = nodal_set(64)
+@pytest.mark.parametrize("membrane", ["element", "pointwise"])
+@pytest.mark.parametrize("elements, spec", [(16, "Nodal"), (8, "3N1C(9x)"), (64, "Nodal")])
+def test_element_evaluation_equals_projected_slopes(elements, spec, membrane):
+    """flexdae evaluates the energy element by element on d = Psi q; the oracle
+    (tests/oracle.py, the former implementation) through the projected slope
+    matrices Du = B_u Psi, Dv = B_v Psi. The same integrals summed in another
+    order: energy, force and tangent agree to round-off (1e-11)."""
+    from tests.oracle import OracleVonKarman
+
+    ms = nodal_set(elements) if elements == 64 else mode_set(rod(elements), spec)
+    vk, ref = VonKarman(ms, membrane=membrane), OracleVonKarman(ms, membrane=membrane)
     q = smooth_state(ms, np.random.default_rng(5))
-    monkeypatch.setattr(stiffening, "SPARSE_MIN_SIZE", 10**9)
-    dense = VonKarman(ms)
-    monkeypatch.setattr(stiffening, "SPARSE_MIN_SIZE", 64)
-    default = VonKarman(ms)
-    all_sparse(monkeypatch)
-    sparse = VonKarman(ms)
-    assert not stiffening.sp.issparse(dense.Du)
-    assert stiffening.sp.issparse(default.Du) and not stiffening.sp.issparse(default.Dv)
-    assert stiffening.sp.issparse(sparse.Dv) and stiffening.sp.issparse(sparse._Dv_gram)
-    assert sparse.Dv.nnz < 0.5 * np.prod(sparse.Dv.shape)  # the tails were dropped
-    for vk in (default, sparse):
-        assert rel(vk.force(q), dense.force(q)) < 1e-12
-        assert rel(vk.tangent(q), dense.tangent(q)) < 1e-12
-        assert vk.energy(q) == pytest.approx(dense.energy(q), rel=1e-12)
+    assert rel(vk.force(q), ref.force(q)) < 1e-11
+    assert rel(vk.tangent(q), ref.tangent(q)) < 1e-11
+    assert vk.energy(q) == pytest.approx(ref.energy(q), rel=1e-11)
 
 
 # ---------------------------------------------------------------------------

@@ -131,13 +131,9 @@ def _quasi_static(system, t0, q, v, *, tol, max_iter):
     el = np.setdiff1d(np.arange(system.nq), ref)
     if el.size == 0:
         return q, v
-    K = np.zeros((system.nq, system.nq))
-    for d, b in zip(system.dyn, system.model.bodies):
-        f = system.layout.elastic_coordinates(b.name)
-        K[f, f] = d.K
     v = v.copy()
     v[el] = 0.0
-    args = (system, ref, el, K, tol, max_iter)
+    args = (system, ref, el, tol, max_iter)
     w = max(1.0, float(np.abs(v[system.layout.theta_indices]).max(initial=0.0)))
     dt = 1e-4 / w  # 1e-4 rad of the fastest frame rotation
     change = np.inf
@@ -177,24 +173,19 @@ def _too_large(system, q, qf_new, el) -> bool:
     return False
 
 
-def _quasi_static_at(t0, q, v, system, ref, el, K, tol, max_iter):
+def _quasi_static_at(t0, q, v, system, ref, el, tol, max_iter):
     """Fixed-point iteration on [[M_rr, 0, Pr^T], [M_fr, K, Pf^T], [Pr, 0, 0]]
     [a_r; q_f; lam] = [Q_r; Q_f + K q_f; gamma], with a_f = 0 and the given v."""
     q = q.copy()
     nr, ne, nc = ref.size, el.size, system.nc
     change = np.inf
-    elastic = [system.layout.elastic_coordinates(b.name) for b in system.model.bodies]
-    stiff = [(f, d.stiff) for d, f in zip(system.dyn, elastic) if d.stiff is not None]
     for _ in range(max_iter):
         M = system.mass(q)
         P = system.phi_q(q)
         Q = system.applied(t0, q, v)
         g = system.gamma(q, v, t0)
-        Kt = K  # with geometric stiffening: its tangent too (a Newton step in q_f)
-        if stiff:
-            Kt = K.copy()
-            for f, st in stiff:
-                Kt[f, f] += st.tangent(q[f])
+        # K, and with geometric stiffening its tangent (a Newton step in q_f)
+        Kt = system.elastic_tangent(q)
         A = np.zeros((nr + ne + nc, nr + ne + nc))
         A[:nr, :nr] = M[np.ix_(ref, ref)]
         A[:nr, nr + ne :] = P[:, ref].T

@@ -43,24 +43,6 @@ def rot(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def drot(theta: float) -> np.ndarray:
-    """B(theta) = dA/dtheta = A Itilde."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[-s, -c], [c, -s]])
-
-
-def rot_many(theta: np.ndarray) -> np.ndarray:
-    """A(theta) for an array of angles, shape (T, 2, 2)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-
-
-def drot_many(theta: np.ndarray) -> np.ndarray:
-    """B(theta) = dA/dtheta for an array of angles, shape (T, 2, 2)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([-s, -c], -1), np.stack([c, -s], -1)], -2)
-
-
 @dataclass(frozen=True)
 class PointOp:
     """A material point of a body: s = s0 + E q_f in the body frame.
@@ -294,160 +276,18 @@ class FlexibleBody(Body):
 
 
 # ---------------------------------------------------------------------------
-# Per-body dynamics: residual part and its derivatives
-# ---------------------------------------------------------------------------
-class BodyDynamics:
-    """Precomputed, allocation-light evaluation of one body's equations.
-
-    ``inertia_minus_q(x, v, a)`` returns M(x) a - Q_v(x, v) - Q_e(x, v),
-    ``jacobians(x, v, a)`` its derivatives with respect to x and v, and
-    ``mass(x)`` the mass matrix. Shapes are (n,) and (n, n), n = 3 + m.
-    """
-
-    def __init__(self, body: Body):
-        inv = body.inv
-        self.m = inv.mass
-        self.c0, self.J0, self.C = inv.c0, inv.J0, inv.C
-        self.c_sq, self.b0, self.G, self.Mff = inv.c_sq, inv.b0, inv.G, inv.M_ff
-        self.K, self.D = body.K, body.D
-        self.stiff = body.stiffening
-        self.n = 3 + self.K.shape[0]
-        self.f = slice(3, self.n)
-
-    def mass(self, x) -> np.ndarray:
-        th, qf = x[2], x[3:]
-        A, B = rot(th), drot(th)
-        sbar = self.c0 + self.C @ qf
-        M = np.empty((self.n, self.n))
-        M[:2, :2] = self.m * np.eye(2)
-        M[:2, 2] = B @ sbar
-        M[2, :2] = M[:2, 2]
-        M[2, 2] = self.J0 + 2 * self.c_sq @ qf + qf @ self.Mff @ qf
-        AC = A @ self.C
-        M[:2, 3:] = AC
-        M[3:, :2] = AC.T
-        btf = self.b0 + self.G @ qf
-        M[2, 3:] = btf
-        M[3:, 2] = btf
-        M[3:, 3:] = self.Mff
-        return M
-
-    def forces(self, x, v) -> np.ndarray:
-        """Q_v + Q_e: quadratic velocity and elastic/damping forces, shape (n,)."""
-        th, qf = x[2], x[3:]
-        w, vf = v[2], v[3:]
-        A, B = rot(th), drot(th)
-        sbar = self.c0 + self.C @ qf
-        Cvf = self.C @ vf
-        csq = self.c_sq + self.Mff @ qf
-        Q = np.empty(self.n)
-        Q[:2] = A @ sbar * w**2 - 2 * w * (B @ Cvf)
-        Q[2] = -2 * w * (csq @ vf)
-        Q[3:] = w**2 * csq - 2 * w * (self.G @ vf) - self.K @ qf - self.D @ vf
-        if self.stiff is not None:
-            Q[3:] -= self.stiff.force(qf)
-        return Q
-
-    def jacobians(self, x, v, a):
-        """d(M a - Q)/dx and d(M a - Q)/dv (without the cj M term), shape (n, n)."""
-        th, qf = x[2], x[3:]
-        w, vf = v[2], v[3:]
-        aR, al, af = a[:2], a[2], a[3:]
-        A, B = rot(th), drot(th)
-        sbar = self.c0 + self.C @ qf
-        AC, BC = A @ self.C, B @ self.C
-        csq = self.c_sq + self.Mff @ qf
-        Jx = np.zeros((self.n, self.n))
-        Jv = np.zeros((self.n, self.n))
-        # d(M a)/dx
-        Jx[:2, 2] = -A @ sbar * al + BC @ af
-        Jx[:2, 3:] = BC * al
-        Jx[2, 2] = -(A @ sbar) @ aR
-        Jx[2, 3:] = aR @ BC + 2 * csq * al + self.G.T @ af
-        Jx[3:, 2] = BC.T @ aR
-        Jx[3:, 3:] = self.G * al
-        # -dQ/dx
-        Cvf = self.C @ vf
-        Jx[:2, 2] -= B @ sbar * w**2 + 2 * w * (A @ Cvf)
-        Jx[:2, 3:] -= AC * w**2
-        Jx[2, 3:] -= -2 * w * (self.Mff @ vf)
-        Jx[3:, 3:] -= w**2 * self.Mff - self.K
-        if self.stiff is not None:
-            Jx[3:, 3:] += self.stiff.tangent(qf)
-        # -dQ/dv
-        Jv[:2, 2] = -(2 * w * (A @ sbar) - 2 * (B @ Cvf))
-        Jv[:2, 3:] = 2 * w * BC
-        Jv[2, 2] = 2 * (csq @ vf)
-        Jv[2, 3:] = 2 * w * csq
-        Jv[3:, 2] = -(2 * w * csq - 2 * (self.G @ vf))
-        Jv[3:, 3:] = 2 * w * self.G + self.D
-        return Jx, Jv
-
-    # -- many states at once (post-processing at output times) ----------------
-    def mass_many(self, X) -> np.ndarray:
-        """mass() for states X, shape (T, n) -> (T, n, n)."""
-        T = X.shape[0]
-        qf = X[:, 3:]
-        A, B = rot_many(X[:, 2]), drot_many(X[:, 2])
-        sbar = self.c0 + qf @ self.C.T
-        M = np.empty((T, self.n, self.n))
-        M[:, :2, :2] = self.m * np.eye(2)
-        Bs = np.einsum("tab,tb->ta", B, sbar)
-        M[:, :2, 2] = Bs
-        M[:, 2, :2] = Bs
-        M[:, 2, 2] = self.J0 + 2 * qf @ self.c_sq + np.einsum("ti,ij,tj->t", qf, self.Mff, qf)
-        AC = A @ self.C
-        M[:, :2, 3:] = AC
-        M[:, 3:, :2] = AC.transpose(0, 2, 1)
-        btf = self.b0 + qf @ self.G.T
-        M[:, 2, 3:] = btf
-        M[:, 3:, 2] = btf
-        M[:, 3:, 3:] = self.Mff
-        return M
-
-    def forces_many(self, X, V) -> np.ndarray:
-        """forces() for states (X, V), shape (T, n) -> (T, n)."""
-        qf, w, vf = X[:, 3:], V[:, 2], V[:, 3:]
-        A, B = rot_many(X[:, 2]), drot_many(X[:, 2])
-        sbar = self.c0 + qf @ self.C.T
-        Cvf = vf @ self.C.T
-        csq = self.c_sq + qf @ self.Mff
-        Q = np.empty_like(X)
-        Q[:, :2] = np.einsum("tab,tb->ta", A, sbar) * (w**2)[:, None] - 2 * w[:, None] * np.einsum(
-            "tab,tb->ta", B, Cvf
-        )
-        Q[:, 2] = -2 * w * np.einsum("ti,ti->t", csq, vf)
-        Q[:, 3:] = (
-            (w**2)[:, None] * csq - 2 * w[:, None] * (vf @ self.G.T) - qf @ self.K.T - vf @ self.D.T
-        )
-        if self.stiff is not None:
-            Q[:, 3:] -= self.stiff.force_many(qf)
-        return Q
-
-    def kinetic_energy(self, x, v) -> float:
-        return 0.5 * v @ self.mass(x) @ v
-
-    def strain_energy(self, x) -> float:
-        qf = x[3:]
-        extra = self.stiff.energy(qf) if self.stiff is not None else 0.0
-        return 0.5 * qf @ self.K @ qf + extra
-
-    def strain_energy_many(self, X) -> np.ndarray:
-        qf = X[:, 3:]
-        U = 0.5 * np.einsum("ti,ij,tj->t", qf, self.K, qf)
-        if self.stiff is not None:
-            U = U + self.stiff.energy_many(qf)
-        return U
-
-
-# ---------------------------------------------------------------------------
-# Kinematic primitives used by constraints and forces
+# Kinematic primitives used by constraints and forces (data; the equations are
+# in flexdae.dae.equations)
 # ---------------------------------------------------------------------------
 class PointKinematics:
-    """Global position r = R + A (s0 + E q_f) of a body point and its derivatives.
+    """A material point of a body as a primitive: r = R + A (s0 + E q_f).
 
-    All methods take the body's coordinates x (and velocities v); derivative
-    shapes are (2, n) or (n, n) with n = 3 + m.
+    Attributes
+    ----------
+    s0 : ndarray, shape (2,) [m]
+    E : ndarray, shape (2, m)
+    n : int
+        The body's coordinate count 3 + m.
     """
 
     dim = 2
@@ -456,98 +296,15 @@ class PointKinematics:
         self.s0, self.E = op.s0, op.E
         self.n = 3 + op.E.shape[1]
 
-    def _s(self, x):
-        return self.s0 + self.E @ x[3:]
-
-    def value(self, x):
-        return x[:2] + rot(x[2]) @ self._s(x)
-
-    def jac(self, x):
-        J = np.empty((2, self.n))
-        J[:, :2] = np.eye(2)
-        J[:, 2] = drot(x[2]) @ self._s(x)
-        J[:, 3:] = rot(x[2]) @ self.E
-        return J
-
-    def velocity(self, x, v):
-        return self.jac(x) @ v
-
-    def hess(self, x, wvec):
-        """d/dx (J^T w) for a constant 2-vector w, shape (n, n), symmetric."""
-        H = np.zeros((self.n, self.n))
-        A, B = rot(x[2]), drot(x[2])
-        H[2, 2] = -(A @ self._s(x)) @ wvec
-        BEw = self.E.T @ (B.T @ wvec)
-        H[2, 3:] = BEw
-        H[3:, 2] = BEw
-        return H
-
-    def djv(self, x, v):
-        """d/dx (J v), shape (2, n)."""
-        A, B = rot(x[2]), drot(x[2])
-        out = np.zeros((2, self.n))
-        out[:, 2] = -A @ self._s(x) * v[2] + B @ (self.E @ v[3:])
-        out[:, 3:] = v[2] * (B @ self.E)
-        return out
-
-    def value_many(self, X):
-        s = self.s0 + X[:, 3:] @ self.E.T
-        return X[:, :2] + np.einsum("tab,tb->ta", rot_many(X[:, 2]), s)
-
-    def jac_many(self, X):
-        T = X.shape[0]
-        s = self.s0 + X[:, 3:] @ self.E.T
-        J = np.empty((T, 2, self.n))
-        J[:, :, :2] = np.eye(2)
-        J[:, :, 2] = np.einsum("tab,tb->ta", drot_many(X[:, 2]), s)
-        J[:, :, 3:] = rot_many(X[:, 2]) @ self.E
-        return J
-
-    def quad_many(self, X, V):
-        s = self.s0 + X[:, 3:] @ self.E.T
-        w = V[:, 2:3]
-        As = np.einsum("tab,tb->ta", rot_many(X[:, 2]), s)
-        BEv = np.einsum("tab,tb->ta", drot_many(X[:, 2]), V[:, 3:] @ self.E.T)
-        return -As * w**2 + 2 * w * BEv
-
-    def quad(self, x, v):
-        """The velocity-dependent part of the acceleration: r'' = J x'' + quad."""
-        A, B = rot(x[2]), drot(x[2])
-        return -A @ self._s(x) * v[2] ** 2 + 2 * v[2] * (B @ (self.E @ v[3:]))
+    def value(self, x) -> np.ndarray:
+        """r at the body coordinates x (set-up only: the initial pose of a weld)."""
+        return x[:2] + rot(x[2]) @ (self.s0 + self.E @ x[3:])
 
 
 class CoordinateKinematics:
-    """One body coordinate (0: R_x, 1: R_y, 2: theta, 3+: elastic)."""
+    """One body coordinate as a primitive (0: R_x, 1: R_y, 2: theta, 3+: elastic)."""
 
     dim = 1
 
     def __init__(self, index: int, n: int):
         self.k, self.n = index, n
-
-    def value(self, x):
-        return x[self.k : self.k + 1]
-
-    def jac(self, x):
-        J = np.zeros((1, self.n))
-        J[0, self.k] = 1.0
-        return J
-
-    def hess(self, x, wvec):
-        return np.zeros((self.n, self.n))
-
-    def djv(self, x, v):
-        return np.zeros((1, self.n))
-
-    def quad(self, x, v):
-        return np.zeros(1)
-
-    def value_many(self, X):
-        return X[:, self.k : self.k + 1]
-
-    def jac_many(self, X):
-        J = np.zeros((X.shape[0], 1, self.n))
-        J[:, 0, self.k] = 1.0
-        return J
-
-    def quad_many(self, X, V):
-        return np.zeros((X.shape[0], 1))

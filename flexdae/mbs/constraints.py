@@ -7,7 +7,7 @@ motion:
     Phi = sum_k L_k p_k(x_k) - c - f(t)
 
 so its Jacobian, second derivatives and acceleration right-hand side follow
-from the primitives (``bodies.PointKinematics``) once, for every joint type:
+from the primitives once, for every joint type (``flexdae.dae.equations``):
 
     Phi_q = sum L_k J_k,   Phi_t = -f'(t),
     gamma = f''(t) - sum L_k quad_k(x, v)     (Haug 1989, eq. 6.3.24)
@@ -74,16 +74,18 @@ class Motion:
         start = check_number("Motion.spin_up", "start", start)
         k = 2 * np.pi / Ts
 
-        def f(t):
-            if t < Ts:
-                return start + Os / Ts * (t**2 / 2 + (np.cos(k * t) - 1) / k**2)
-            return start + Os / Ts * (Ts**2 / 2) + Os * (t - Ts)
+        def f(t):  # scalars or arrays of times
+            t = np.asarray(t, dtype=float)
+            up = start + Os / Ts * (t**2 / 2 + (np.cos(k * t) - 1) / k**2)
+            return np.where(t < Ts, up, start + Os / Ts * (Ts**2 / 2) + Os * (t - Ts))[()]
 
         def df(t):
-            return Os / Ts * (t - np.sin(k * t) / k) if t < Ts else Os
+            t = np.asarray(t, dtype=float)
+            return np.where(t < Ts, Os / Ts * (t - np.sin(k * t) / k), Os)[()]
 
         def ddf(t):
-            return Os / Ts * (1 - np.cos(k * t)) if t < Ts else 0.0
+            t = np.asarray(t, dtype=float)
+            return np.where(t < Ts, Os / Ts * (1 - np.cos(k * t)), 0.0)[()]
 
         return cls(f, df, ddf, f"spin-up to {Os:g} in {Ts:g}")
 
@@ -94,13 +96,22 @@ class Motion:
         Ts = check_positive("Motion.ramp", "duration", duration)
         start = check_number("Motion.ramp", "start", start)
 
-        def f(t):
-            return start + (0.5 * Os * t**2 / Ts if t < Ts else Os * (t - Ts / 2))
+        def f(t):  # scalars or arrays of times
+            t = np.asarray(t, dtype=float)
+            return (start + np.where(t < Ts, 0.5 * Os * t**2 / Ts, Os * (t - Ts / 2)))[()]
+
+        def df(t):
+            t = np.asarray(t, dtype=float)
+            return np.where(t < Ts, Os * t / Ts, Os)[()]
+
+        def ddf(t):
+            t = np.asarray(t, dtype=float)
+            return np.where(t < Ts, Os / Ts, 0.0)[()]
 
         return cls(
             f,
-            lambda t: Os * t / Ts if t < Ts else Os,
-            lambda t: Os / Ts if t < Ts else 0.0,
+            df,
+            ddf,
             f"ramp to {Os:g} in {Ts:g}",
         )
 
@@ -150,49 +161,6 @@ class ResolvedConstraint:
     motion: Motion | None
     row_names: tuple
     reaction: str  # "force", "force+moment", "moment", "generalized"
-
-    def phi(self, xs, t):
-        out = -self.c.copy()
-        for tm in self.terms:
-            out += tm.L @ tm.kin.value(xs[tm.body])
-        if self.motion is not None:
-            out -= self.motion.f(t)
-        return out
-
-    def _motion_many(self, fn, t):
-        return np.fromiter((fn(tk) for tk in t), float, t.size)[:, None]
-
-    def phi_many(self, Xs, t):
-        """phi() at many times: Xs per-body (T, n_i), t (T,) -> (T, nrows)."""
-        out = np.tile(-self.c, (t.size, 1))
-        for tm in self.terms:
-            out += tm.kin.value_many(Xs[tm.body]) @ tm.L.T
-        if self.motion is not None:
-            out -= self._motion_many(self.motion.f, t)
-        return out
-
-    def phi_t_many(self, t):
-        if self.motion is None:
-            return np.zeros((t.size, self.nrows))
-        return -np.repeat(self._motion_many(self.motion.df, t), self.nrows, axis=1)
-
-    def gamma_many(self, Xs, Vs, t):
-        if self.motion is None:
-            out = np.zeros((t.size, self.nrows))
-        else:
-            out = np.repeat(self._motion_many(self.motion.ddf, t), self.nrows, axis=1)
-        for tm in self.terms:
-            out -= tm.kin.quad_many(Xs[tm.body], Vs[tm.body]) @ tm.L.T
-        return out
-
-    def phi_t(self, t):
-        return -np.full(self.nrows, self.motion.df(t)) if self.motion else np.zeros(self.nrows)
-
-    def gamma(self, xs, vs, t):
-        out = np.full(self.nrows, self.motion.ddf(t)) if self.motion else np.zeros(self.nrows)
-        for tm in self.terms:
-            out -= tm.L @ tm.kin.quad(xs[tm.body], vs[tm.body])
-        return out
 
 
 class Revolute(Constraint):

@@ -2,11 +2,9 @@
 
 A scene pays only for the forces it adds: gravity is not implied.
 
-Each force resolves to an element with ``generalized(t, xs, vs)`` returning
-``{body_index: Q_i}`` and ``jacobian(t, xs, vs)`` returning
-``{(i, j): (dQ_i/dx_j, dQ_i/dv_j)}``; analytic for gravity, point forces and
-torsional springs, central differences over the few coordinates involved for
-the translational spring-damper.
+Each force resolves to data (bodies, points, parameters); its generalized
+force, Jacobian, potential and power are written once, with every other
+term of the equations, in ``flexdae.dae.equations``.
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ from flexdae.errors import (
     check_number,
     check_vector,
 )
-from flexdae.mbs.bodies import PointKinematics, drot, rot
+from flexdae.mbs.bodies import PointKinematics
 
 
 class Force:
@@ -100,43 +98,13 @@ class Gravity(Force):
 
 
 class _Gravity:
+    """Resolved gravity: per body (index, mass, c0, C, n_coords); equations in
+    flexdae.dae.equations (a point force m g at each body's mass centre)."""
+
     def __init__(self, name, g, items):
         self.name, self.g = name, g
         self.items = [(i, b.inv.mass, b.inv.c0, b.inv.C, b.n_coords) for i, b in items]
         self.bodies = [i for i, *_ in self.items]
-
-    def generalized(self, t, xs, vs):
-        out = {}
-        for i, m, c0, C, n in self.items:
-            x = xs[i]
-            sbar = c0 + C @ x[3:]
-            Q = np.empty(n)
-            Q[:2] = m * self.g
-            Q[2] = (drot(x[2]) @ sbar) @ self.g
-            Q[3:] = C.T @ (rot(x[2]).T @ self.g)
-            out[i] = Q
-        return out
-
-    def jacobian(self, t, xs, vs):
-        out = {}
-        for i, _m, c0, C, n in self.items:
-            x = xs[i]
-            A, B = rot(x[2]), drot(x[2])
-            sbar = c0 + C @ x[3:]
-            Jx = np.zeros((n, n))
-            Jx[2, 2] = -(A @ sbar) @ self.g
-            row = C.T @ (B.T @ self.g)
-            Jx[2, 3:] = row
-            Jx[3:, 2] = row
-            out[(i, i)] = (Jx, None)
-        return out
-
-    def potential(self, xs):
-        e = 0.0
-        for i, m, c0, C, _n in self.items:
-            x = xs[i]
-            e -= self.g @ (m * x[:2] + rot(x[2]) @ (c0 + C @ x[3:]))
-        return e
 
 
 class PointForce(Force):
@@ -176,44 +144,15 @@ class PointForce(Force):
 
 
 class _PointForce:
+    """Resolved point force: body index, point, F(t) and its frame."""
+
     def __init__(self, name, i, kin, fn, body_frame):
         self.name, self.i, self.kin, self.fn, self.body_frame = name, i, kin, fn, body_frame
         self.bodies = [i]
 
-    def _f(self, t, x):
-        f = self.fn(t)
-        return rot(x[2]) @ f if self.body_frame else f
-
-    def generalized(self, t, xs, vs):
-        x = xs[self.i]
-        return {self.i: self.kin.jac(x).T @ self._f(t, x)}
-
-    def jacobian(self, t, xs, vs):
-        x = xs[self.i]
-        Jx = self.kin.hess(x, self._f(t, x))
-        if self.body_frame:
-            Jx[:, 2] += self.kin.jac(x).T @ (drot(x[2]) @ self.fn(t))
-        return {(self.i, self.i): (Jx, None)}
-
 
 class _ConstantPointForce(_PointForce):
     """A constant force in the global frame: conservative, V = -f . r_P(x)."""
-
-    def potential(self, xs):
-        return -float(self.fn(0.0) @ self.kin.value(xs[self.i]))
-
-
-def _copy_coords(arr):
-    """Copy per-body coordinates given as a list (System) or a dict (set-up)."""
-    if isinstance(arr, dict):
-        return {key: val.copy() for key, val in arr.items()}
-    return [val.copy() for val in arr]
-
-
-def _zero_coords(arr):
-    if isinstance(arr, dict):
-        return {key: np.zeros_like(val) for key, val in arr.items()}
-    return [np.zeros_like(val) for val in arr]
 
 
 class SpringDamper(Force):
@@ -264,76 +203,23 @@ class SpringDamper(Force):
 
 
 class _SpringDamper:
+    """Resolved spring-damper: its ends (body index, point), parameters and free length
+    (the initial distance unless given)."""
+
     def __init__(self, spec, ends):
         self.name = spec.name
         self.k, self.c, self.ground = spec.k, spec.c, spec.ground
         self.ends = [(i, kin) for i, kin, _ in ends]
         self.bodies = [i for i, _ in self.ends]
-        x0 = {i: np.concatenate([b.position, [b.angle], np.zeros(b.n_elastic)]) for i, _, b in ends}
-        v0 = {i: np.zeros(3 + b.n_elastic) for i, _, b in ends}
-        self.l0 = spec.l0 if spec.l0 is not None else self._geom(x0, v0)[1]
-
-    def _geom(self, xs, vs):
-        (ia, ka) = self.ends[0]
-        d = ka.value(xs[ia])
-        dv = ka.velocity(xs[ia], vs[ia])
-        if len(self.ends) == 2:
-            ib, kb = self.ends[1]
-            d = d - kb.value(xs[ib])
-            dv = dv - kb.velocity(xs[ib], vs[ib])
+        if spec.l0 is not None:
+            self.l0 = spec.l0
         else:
-            d = d - self.ground
-        l = np.linalg.norm(d)
-        return d, l, dv
-
-    def generalized(self, t, xs, vs):
-        d, l, dv = self._geom(xs, vs)
-        if l == 0:
-            return {i: np.zeros(kin.n) for i, kin in self.ends}
-        e = d / l
-        F = self.k * (l - self.l0) + self.c * (e @ dv)
-        out = {}
-        sign = -1.0
-        for i, kin in self.ends:
-            out[i] = out.get(i, 0) + sign * F * (kin.jac(xs[i]).T @ e)
-            sign = 1.0
-        return out
-
-    def jacobian(self, t, xs, vs, h=1e-7):
-        out = {}
-        for j in self.bodies:
-            n = xs[j].size
-            for which, arr in ((0, xs), (1, vs)):
-                cols = []
-                for k in range(n):
-                    sc = h * max(1.0, abs(arr[j][k]))
-                    plus, minus = _copy_coords(arr), _copy_coords(arr)
-                    plus[j][k] += sc
-                    minus[j][k] -= sc
-                    gp = (
-                        self.generalized(t, plus, vs)
-                        if which == 0
-                        else self.generalized(t, xs, plus)
-                    )
-                    gm = (
-                        self.generalized(t, minus, vs)
-                        if which == 0
-                        else self.generalized(t, xs, minus)
-                    )
-                    cols.append({i: (gp[i] - gm[i]) / (2 * sc) for i in gp})
-                for i in self.bodies:
-                    blk = np.column_stack([c[i] for c in cols])
-                    Jx, Jv = out.get((i, j), (None, None))
-                    if which == 0:
-                        Jx = blk
-                    else:
-                        Jv = blk
-                    out[(i, j)] = (Jx, Jv)
-        return out
-
-    def potential(self, xs):
-        # the velocities do not enter the length; any same-shaped container works
-        return 0.5 * self.k * (self._geom(xs, _zero_coords(xs))[1] - self.l0) ** 2
+            r = [
+                kin.value(np.concatenate([b.position, [b.angle], np.zeros(b.n_elastic)]))
+                for _, kin, b in ends
+            ]
+            other = r[1] if len(r) == 2 else self.ground
+            self.l0 = float(np.linalg.norm(r[0] - other))
 
 
 class TorsionalSpringDamper(Force):
@@ -367,37 +253,8 @@ class TorsionalSpringDamper(Force):
 
 
 class _Torsional:
+    """Resolved torsional spring-damper on theta_a - theta_b: bodies (index, n_coords)."""
+
     def __init__(self, name, k, c, a0, idx):
         self.name, self.k, self.c, self.a0, self.idx = name, k, c, a0, idx
         self.bodies = [i for i, _ in idx]
-        self.sign = [1.0, -1.0][: len(idx)]
-
-    def _rel(self, xs, vs):
-        th = sum(s * xs[i][2] for s, (i, _) in zip(self.sign, self.idx))
-        w = sum(s * vs[i][2] for s, (i, _) in zip(self.sign, self.idx))
-        return th - self.a0, w
-
-    def generalized(self, t, xs, vs):
-        th, w = self._rel(xs, vs)
-        M = -self.k * th - self.c * w
-        out = {}
-        for s, (i, n) in zip(self.sign, self.idx):
-            Q = out.get(i, np.zeros(n))
-            Q[2] += s * M
-            out[i] = Q
-        return out
-
-    def jacobian(self, t, xs, vs):
-        out = {}
-        for si, (i, ni) in zip(self.sign, self.idx):
-            for sj, (j, nj) in zip(self.sign, self.idx):
-                Jx = np.zeros((ni, nj))
-                Jv = np.zeros((ni, nj))
-                Jx[2, 2] = -self.k * si * sj
-                Jv[2, 2] = -self.c * si * sj
-                out[(i, j)] = (Jx, Jv)
-        return out
-
-    def potential(self, xs):
-        th, _ = self._rel(xs, xs)  # the velocity part of _rel is not used here
-        return 0.5 * self.k * th**2

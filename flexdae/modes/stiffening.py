@@ -87,14 +87,11 @@ What the projection keeps and what it neglects
   reference carries the large rotation, the elastic slopes stay moderate
   (|v'| << 1).
 
-Storage: for a basis of more than ``SPARSE_MIN_SIZE`` coordinates whose Du or
-Dv is sparse (``"Nodal"`` sets: Psi is banded up to the exponentially
-decaying tails of the condensed rotations, which are dropped below
-``DROP_TOL`` of each row's largest entry, i.e. at round-off level), that map
-is a ``scipy.sparse`` CSR matrix and the cost of ``force`` grows linearly
-with the number of elements. ``tangent`` always returns a dense (m, m) array;
-its products use the sparse Dv only when that is sparser than
-``GRAM_MAX_DENSITY`` (sparse-sparse products lose to dense BLAS before).
+Evaluation: on the full mesh, d = Psi q_f (a Ritz projection), element by
+element with the functions ``vk_element`` and ``vk_element_tangent`` of
+``flexdae.dae.equations`` (the DAE calls the same ones, compiled), and
+projected back: f = Psi^T f_d, K_t = Psi^T K_d Psi. A call costs O(n_elements
+m) for the force and O(ndof^2 m + ndof m^2) for the tangent.
 """
 
 from __future__ import annotations
@@ -102,8 +99,8 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-import scipy.sparse as sp
 
+from flexdae.dae import equations as eq
 from flexdae.errors import InputError
 from flexdae.modes.sets import ModeSet
 
@@ -115,10 +112,6 @@ _GX, _GW = np.polynomial.legendre.leggauss(5)
 GAUSS_XI = 0.5 * (_GX + 1.0)
 GAUSS_W = 0.5 * _GW
 
-SPARSE_MIN_SIZE = 64  # bases with more coordinates may store Du, Dv sparse
-SPARSE_MAX_DENSITY = 0.3  # ... if at most this fraction of entries is non-zero
-GRAM_MAX_DENSITY = 0.12  # ... and use sparse products in tangent below this one
-DROP_TOL = 1e-15  # entries below this fraction of their row's maximum are zero
 AXIAL_TOL = 1e-10  # no axial shape if max |u'| <= this fraction of max |u'|, |v'|
 MEMBRANE = ("element", "pointwise")  # membrane strain: element mean (default) or at each point
 
@@ -150,49 +143,6 @@ def slope_matrices(xi: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
     return bu, bv
 
 
-def _assemble_points(beam, b: np.ndarray) -> sp.csr_matrix:
-    """The element operator b (g, 6) at every element: shape (elements * g, ndof).
-
-    Row e * g + j is Gauss point j of element e, acting on that
-    element's DOFs (``Beam.element_dofs``).
-    """
-    g = b.shape[0]
-    cols = np.repeat(beam.element_dofs(), g, axis=0)  # (elements * g, 6)
-    rows = np.repeat(np.arange(cols.shape[0]), 6)
-    vals = np.tile(b, (beam.elements, 1)).ravel()
-    return sp.csr_matrix((vals, (rows, cols.ravel())), shape=(cols.shape[0], beam.ndof))
-
-
-def _store(D: np.ndarray, m: int) -> tuple:
-    """D for the products of ``force`` and of ``tangent`` (see the module docstring).
-
-    Returns (D, D^T) for ``force`` and D for the weighted Gram products of
-    ``tangent``, each dense or CSR. Sparse storage needs m > SPARSE_MIN_SIZE;
-    ``force`` (matrix-vector products) gains from it below SPARSE_MAX_DENSITY,
-    ``tangent`` (sparse-sparse products, whose result is nearly dense) only
-    below GRAM_MAX_DENSITY (measured on "Nodal" sets of 64 to 256 elements:
-    dense BLAS wins at density 0.19, sparse at 0.10).
-    """
-    if m <= SPARSE_MIN_SIZE:
-        return D, D.T, D
-    rowmax = np.abs(D).max(axis=1, keepdims=True)
-    kept = np.abs(D) > DROP_TOL * rowmax
-    density = np.count_nonzero(kept) / max(D.size, 1)
-    if density > SPARSE_MAX_DENSITY:
-        return D, D.T, D
-    S = sp.csr_matrix(np.where(kept, D, 0.0))
-    return S, S.T.tocsr(), (S if density <= GRAM_MAX_DENSITY else S.toarray())
-
-
-def _weighted_gram(AT, c: np.ndarray, B) -> np.ndarray:
-    """A^T diag(c) B as a dense array, for AT = A^T and B dense or CSR."""
-    if sp.issparse(B):
-        out = AT @ B.multiply(c[:, None]).tocsr()
-    else:
-        out = AT @ (c[:, None] * B)
-    return out.toarray() if sp.issparse(out) else np.asarray(out)
-
-
 class VonKarman:
     """Von Karman (second-order axial strain) energy of a body on its basis.
 
@@ -210,11 +160,6 @@ class VonKarman:
 
     Attributes
     ----------
-    Du, Dv : ndarray or scipy.sparse.csr_matrix, shape (n_elements * 5, m)
-        u' and v' [-] at each Gauss point per unit elastic coordinate,
-        element by element (row 5 e + g: element e, Gauss point g).
-    weight : ndarray, shape (n_elements * 5,)
-        Gauss weights times the element length [m].
     EA : float
         Axial stiffness [N].
     has_axial : bool
@@ -241,25 +186,20 @@ class VonKarman:
                 f"mode_set(beam, '1N1C(5x)')), got {type(modes).__name__} {modes!r:.60}"
             )
         beam = modes.beam
-        Le = beam.element_length
-        m = modes.size
-        bu, bv = slope_matrices(GAUSS_XI, Le)  # (5, 6)
-        Du = np.asarray(_assemble_points(beam, bu) @ modes.Psi)
-        Dv = np.asarray(_assemble_points(beam, bv) @ modes.Psi)
+        self.modes = modes
+        self.Psi = np.ascontiguousarray(modes.Psi, dtype=float)
+        self.elements = beam.elements
+        self.element_length = beam.element_length
         self.EA = beam.material.youngs_modulus * beam.section.area
-        self.weight = np.tile(GAUSS_W * Le, beam.elements)
-        # normal modes of the condensed model carry round-off axial rows (1e-17)
-        scale = max(np.abs(Du).max(initial=0.0), np.abs(Dv).max(initial=0.0))
-        self.has_axial = bool(np.abs(Du).max(initial=0.0) > AXIAL_TOL * scale)
-        self.Du, self._DuT, _ = _store(Du, m)
-        self.Dv, self._DvT, self._Dv_gram = _store(Dv, m)
-        G = self._Dv_gram
-        self._Dv_gramT = G.T.tocsr() if sp.issparse(G) else G.T
-        self._wEA = self.weight * self.EA
-        self._ne, self._ng = beam.elements, GAUSS_XI.size
-        self._LeEA = Le * self.EA
-        self.size = m
+        self.bu, self.bv = slope_matrices(GAUSS_XI, beam.element_length)  # (5, 6)
+        self.size = modes.size
         self.name = modes.name
+        bu_all = self.Psi[beam.element_dofs()]  # (ne, 6, m) nodal DOFs per coordinate
+        du = np.einsum("gj,ejm->egm", self.bu, bu_all)
+        dv = np.einsum("gj,ejm->egm", self.bv, bu_all)
+        # normal modes of the condensed model carry round-off axial rows (1e-17)
+        scale = max(np.abs(du).max(initial=0.0), np.abs(dv).max(initial=0.0))
+        self.has_axial = bool(np.abs(du).max(initial=0.0) > AXIAL_TOL * scale)
         if not self.has_axial:
             log.warning(
                 "VonKarman on mode set %r: no shape with axial strain, so axial loads "
@@ -270,84 +210,67 @@ class VonKarman:
             )
 
     def __repr__(self):
-        kind = "sparse" if sp.issparse(self.Dv) else "dense"
-        return f"VonKarman({self.name!r}, m={self.size}, points={self.weight.size}, {kind})"
+        return f"VonKarman({self.name!r}, m={self.size}, elements={self.elements})"
 
-    # -- one state -----------------------------------------------------------
+    # -- evaluation: the equations of flexdae.dae.equations (vk_element) ----------------
+    def _elements(self, QF: np.ndarray) -> np.ndarray:
+        d = np.atleast_2d(np.asarray(QF, dtype=float)) @ self.Psi.T
+        return eq.element_dofs(d, self.elements)
+
+    def _args(self):
+        return (
+            int(self.membrane == "pointwise"),
+            self.EA * self.element_length,
+            self.bu,
+            self.bv,
+            GAUSS_W,
+        )
+
+    def _project(self, fe: np.ndarray) -> np.ndarray:
+        T, ne = fe.shape[0], self.elements
+        fd = np.zeros((T, 3 * ne + 3))
+        fd[:, : 3 * ne] += fe[:, :, :3].reshape(T, 3 * ne)
+        fd[:, 3:] += fe[:, :, 3:].reshape(T, 3 * ne)
+        return fd @ self.Psi
+
     def slopes(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """u' and v' [-] at the Gauss points, each shape (n_elements * 5,)."""
-        return self.Du @ qf, self.Dv @ qf
-
-    def _half_b2(self, b: np.ndarray) -> np.ndarray:
-        """v'^2/2 at the Gauss points, or its element mean repeated on them (..., n)."""
-        h = 0.5 * b * b
-        if self.membrane == "pointwise":
-            return h
-        ne, ng = self._ne, self._ng
-        mean = h.reshape(h.shape[:-1] + (ne, ng)) @ GAUSS_W
-        return np.repeat(mean, ng, axis=-1)
+        a, c = eq.vk_slopes(self._elements(qf), self.bu, self.bv)
+        return a.reshape(-1), c.reshape(-1)
 
     def axial_force(self, qf: np.ndarray) -> np.ndarray:
         """N = EA (u' + v'^2/2) [N] at the Gauss points, shape (n_elements * 5,)
         (with ``membrane="element"`` the element's mean, repeated on its points)."""
-        a, b = self.slopes(qf)
-        return self.EA * (a + self._half_b2(b))
+        a, c = eq.vk_slopes(self._elements(qf), self.bu, self.bv)
+        h = 0.5 * c * c
+        if self.membrane == "element":
+            h = np.repeat((h @ GAUSS_W)[..., None], GAUSS_W.size, axis=-1)
+        return (self.EA * (a + h)).reshape(-1)
 
     def energy(self, qf: np.ndarray) -> float:
         """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' h + h^2/2), h = v'^2/2
         (pointwise, or its element mean)."""
-        a, b = self.slopes(qf)
-        h = self._half_b2(b)
-        return float(self._wEA @ (h * (a + 0.5 * h)))
+        return float(self.energy_many(np.asarray(qf)[None, :])[0])
 
     def force(self, qf: np.ndarray) -> np.ndarray:
         """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
-        a, b = self.slopes(qf)
-        h = self._half_b2(b)
-        return self._DuT @ (self._wEA * h) + self._DvT @ (self._wEA * b * (a + h))
+        return self.force_many(np.asarray(qf)[None, :])[0]
 
     def tangent(self, qf: np.ndarray) -> np.ndarray:
-        """d force / d qf, shape (m, m), symmetric (dense)."""
-        a, b = self.slopes(qf)
-        h = self._half_b2(b)
-        wb = self._wEA * b
-        C = _weighted_gram(self._DuT, wb, self._Dv_gram)
-        if self.membrane == "pointwise":
-            Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + 3.0 * h), self._Dv_gram)
-        else:
-            Kt = _weighted_gram(self._Dv_gramT, self._wEA * (a + h), self._Dv_gram)
-            dm = self._element_mean_rows(b)  # d(mean v'^2/2)/dq per element (ne, m)
-            Kt += self._LeEA * (dm.T @ dm)
-        Kt += C
-        Kt += C.T
-        return Kt
-
-    def _element_mean_rows(self, b: np.ndarray) -> np.ndarray:
-        """Rows sum_g W_g b_g Dv_g of every element: d(mean v'^2/2)/dq, dense (ne, m)."""
-        ne, ng = self._ne, self._ng
-        wts = np.tile(GAUSS_W, ne) * b
-        D = self._Dv_gram
-        if sp.issparse(D):
-            rows = np.repeat(np.arange(ne), ng)
-            S = sp.csr_matrix((wts, (rows, np.arange(ne * ng))), shape=(ne, ne * ng))
-            return np.asarray((S @ D).todense())
-        return (wts[:, None] * D).reshape(ne, ng, -1).sum(axis=1)
-
-    # -- many states (post-processing at output times) -----------------------
-    def _slopes_many(self, QF: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        QT = np.asarray(QF).T
-        return np.asarray(self.Du @ QT).T, np.asarray(self.Dv @ QT).T
+        """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
+        ke = eq.vk_element_tangent(self._elements(qf), *self._args())[0]
+        ne, ndof = self.elements, 3 * self.elements + 3
+        Kd = np.zeros((ndof, ndof))
+        for e in range(ne):
+            Kd[3 * e : 3 * e + 6, 3 * e : 3 * e + 6] += ke[e]
+        return self.Psi.T @ Kd @ self.Psi
 
     def energy_many(self, QF: np.ndarray) -> np.ndarray:
         """energy() for states QF, shape (T, m) -> (T,) [J]."""
-        a, b = self._slopes_many(QF)
-        h = self._half_b2(b)
-        return (h * (a + 0.5 * h)) @ self._wEA
+        energy, _ = eq.vk_element(self._elements(QF), *self._args())
+        return energy.sum(axis=1)
 
     def force_many(self, QF: np.ndarray) -> np.ndarray:
         """force() for states QF, shape (T, m) -> (T, m)."""
-        a, b = self._slopes_many(QF)
-        h = self._half_b2(b)
-        s_u = self._wEA * h
-        s_v = self._wEA * b * (a + h)
-        return np.asarray(self._DuT @ s_u.T).T + np.asarray(self._DvT @ s_v.T).T
+        _, fe = eq.vk_element(self._elements(QF), *self._args())
+        return self._project(fe)

@@ -55,12 +55,6 @@ def _cumulative(t: np.ndarray, p: np.ndarray, rule: str) -> np.ndarray:
     return out
 
 
-def _phi_t(system, t: np.ndarray) -> np.ndarray:
-    if hasattr(system, "phi_t_many"):
-        return system.phi_t_many(t)
-    return np.array([system.phi_t(tk) for tk in t]).reshape(t.size, system.nc)
-
-
 def energy_balance(results, model, *, rule: str = "simpson") -> dict:
     """Energies and work over a run's output times, and the balance error.
 
@@ -114,32 +108,14 @@ def energy_balance(results, model, *, rule: str = "simpson") -> dict:
     kinetic = np.asarray(results.energy["kinetic"], float)
     strain = np.asarray(results.energy["strain"], float)
 
-    # forces with a potential V: it, plus the power of their velocity-dependent
-    # part (a spring-damper's damping), (Q(x, v) - Q(x, 0)) . v; the others: Q . v
-    potential = np.zeros(T)
-    p_applied = np.zeros(T)
-    for k in range(T):
-        xs, vs = system.split(Q[k]), system.split(V[k])
-        zero = None
-        for f in system.forces:
-            Qv = f.generalized(t[k], xs, vs)
-            if hasattr(f, "potential"):
-                potential[k] += f.potential(xs)
-                zero = zero if zero is not None else [np.zeros_like(v) for v in vs]
-                Q0 = f.generalized(t[k], xs, zero)
-                p_applied[k] += sum((Qi - Q0[i]) @ vs[i] for i, Qi in Qv.items())
-            else:
-                p_applied[k] += sum(Qi @ vs[i] for i, Qi in Qv.items())
-
-    # elastic damping of the bodies: power -v_f^T D v_f
-    p_damping = np.zeros(T)
-    for d, s in zip(system.dyn, system.sl):
-        if d.D.size and np.any(d.D):
-            vf = V[:, s][:, 3:]
-            p_damping -= np.einsum("ti,ij,tj->t", vf, d.D, vf)
+    # forces with a potential V (gravity, constant global loads, springs): V, and the
+    # power of their velocity-dependent part (dampers); the others (time-dependent and
+    # body-frame loads): their power Q . v; the bodies' elastic damping -v_f.D v_f
+    potential = system.outputs_many(t, Q, V)["potential"] if T else np.zeros(0)
+    p_applied, p_damping = system.powers_many(t, Q, V) if T else (np.zeros(0), np.zeros(0))
 
     # rheonomic constraints: power lam^T Phi_t
-    phit = _phi_t(system, t) if system.nc else np.zeros((T, 0))
+    phit = system.phi_t_many(t) if system.nc else np.zeros((T, 0))
     p_joint = lam * phit
     by_joint = {}
     for c, sl in zip(model.constraints, system.cl):

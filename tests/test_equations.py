@@ -1,18 +1,21 @@
-"""The fast residual/Jacobian paths give the straightforward path's numbers.
+"""flexdae's one set of equations against an independent body-by-body oracle.
 
-``dae.System.make_residual`` / ``make_jacobian`` (body by body, checked
-against central differences in test_jacobian.py) are the reference;
-``kernel.Kernel`` (whole-model numpy products) and the numba-compiled
-residual and Jacobian (``_numba``) must reproduce them to 1e-12 of the
-largest entry at random states, for every body, joint and force type and
-with geometric stiffening. They are the same algebra evaluated in a
-different order, so the expected difference is round-off: a few 1e-16 of the
-largest term (measured entry by entry: <= 3e-13 of each entry, most ~1e-15).
+``flexdae.dae.equations`` is the single source of the residual, Jacobian and
+post-processed quantities; the ``"numpy"`` backend runs it as it is and the
+``"numba"`` backend runs the same source compiled (``flexdae.dae.compiled``).
+``tests/oracle.py`` evaluates the same physics body by body, joint by joint,
+from the model's resolved data, sharing no arithmetic with the library (the
+former implementation; its von Karman energy through projected slope
+matrices rather than element by element). Both backends must reproduce it
+to 1e-12 of the largest entry at random states, for every body, joint and
+force type and with geometric stiffening: the same algebra in a different
+order, so the expected difference is round-off (measured <= 1e-16 for the
+residual, <= 6e-18 for the Jacobian). The exception is the spring-damper's
+Jacobian, which the oracle takes by central differences (step 1e-7 |x|):
+measured 1.9e-10 of the largest entry, bound 1e-8.
 
 Then whole runs: the same model integrated with each backend gives the same
-answer to within the integration tolerance (the step sequences may differ:
-IDA's step-size choices react to round-off differences in its Newton
-iterations).
+answer to within the integration tolerance (the step sequences may differ).
 """
 
 from __future__ import annotations
@@ -22,8 +25,9 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank
-from flexdae.dae import _numba
+from flexdae.dae import compiled
 from flexdae.dae.system import System
+from tests.oracle import ReferenceSystem
 from tests.test_jacobian import SOFT_E, forces_model, random_state
 
 TOL = 1e-12
@@ -70,28 +74,77 @@ def evaluate(system, backend, formulation, t, y, yp, cj):
     return r, J
 
 
+def evaluate_oracle(model, formulation, t, y, yp, cj):
+    oracle = ReferenceSystem(model)
+    n = y.size
+    r, J = np.zeros(n), np.zeros((n, n))
+    oracle.make_residual(formulation)(t, y, yp, r)
+    oracle.make_jacobian(formulation)(t, y, yp, r, cj, J)
+    return r, J
+
+
 @pytest.mark.parametrize("formulation", ["index3", "ggl"])
 @pytest.mark.parametrize("name", list(MODELS))
 def test_backends_agree_at_random_states(name, formulation):
     model = MODELS[name]
     system = System(model)
-    backends = ["numpy"] + (["numba"] if _numba.AVAILABLE else [])
+    backends = ["numpy"] + (["numba"] if compiled.AVAILABLE else [])
+    tol_jac = 1e-8 if name == "forces" else TOL  # the oracle's spring Jacobian: differences
     for seed in (1, 2):
         y, yp, cj = random_state(model, system, formulation, seed)
-        r0, J0 = evaluate(system, "reference", formulation, 0.0137, y, yp, cj)
+        r0, J0 = evaluate_oracle(model, formulation, 0.0137, y, yp, cj)
         for b in backends:
             r, J = evaluate(system, b, formulation, 0.0137, y, yp, cj)
             assert np.abs(r - r0).max() <= TOL * np.abs(r0).max(), (b, "residual")
-            assert np.abs(J - J0).max() <= TOL * np.abs(J0).max(), (b, "Jacobian")
-        assert np.abs(r0).max() > 0
+            assert np.abs(J - J0).max() <= tol_jac * np.abs(J0).max(), (b, "Jacobian")
+
+
+@pytest.mark.parametrize("name", ["forces", "1N1C(5x)1F stiffening", "nodal_loads"])
+def test_batched_quantities_agree_with_the_oracle(name):
+    """What the post-processing of many output times is built from: M, Phi_q, the
+    applied forces Q, gamma, Phi, Phi_q v + Phi_t and the energies, at random
+    states of several times at once, equal to the oracle's (1e-12 of each
+    quantity's largest entry)."""
+    model = MODELS[name]
+    system = System(model)
+    oracle = ReferenceSystem(model)
+    rng = np.random.default_rng(3)
+    q0, v0 = model.initial_coordinates()
+    T = 5
+    Q = q0 + 0.05 * rng.normal(size=(T, q0.size))
+    V = v0 + 0.5 * rng.normal(size=(T, q0.size))
+    t = np.linspace(0.01, 0.05, T)
+    expected = {
+        "M": oracle.mass_many(Q),
+        "P": oracle.phi_q_many(Q),
+        "Q": oracle.applied_many(t, Q, V),
+        "gamma": oracle.gamma_many(Q, V, t),
+        "phi": oracle.phi_many(Q, t),
+        "pv": np.einsum("tij,tj->ti", oracle.phi_q_many(Q), V) + oracle.phi_t_many(t),
+        "strain": np.array([oracle.energy(Q[k], V[k])["strain"] for k in range(T)]),
+        "potential": np.array([oracle.energy(Q[k], V[k])["potential"] for k in range(T)]),
+    }
+    for backend in ["numpy"] + (["numba"] if compiled.AVAILABLE else []):
+        got = system._batch(t, Q, V, backend)
+        for key, value in zip(expected, got):
+            scale = max(np.abs(expected[key]).max(), 1e-300)
+            assert np.abs(value - expected[key]).max() <= 1e-12 * scale, (backend, key)
 
 
 def test_numba_is_used_when_installed():
+    """"auto" takes the compiled equations where numba imports; they are the same
+    functions as the plain module's (one source), compiled."""
     system = System(MODELS["1N1C"])
     system.residual_function("ggl", "auto")
-    assert system.backend_used["ggl"] == ("numba" if _numba.AVAILABLE else "numpy")
-    jac = system.jacobian_function("ggl", "auto")
-    assert jac.__module__ == ("flexdae.dae._numba" if _numba.AVAILABLE else "flexdae.dae.kernel")
+    assert system.backend_used["ggl"] == ("numba" if compiled.AVAILABLE else "numpy")
+    if compiled.AVAILABLE:
+        import numba.core.registry
+
+        from flexdae.dae import equations
+
+        eqs = System.equations("auto")
+        assert isinstance(eqs.residual, numba.core.registry.CPUDispatcher)
+        assert eqs.residual.py_func.__code__.co_filename == equations.__file__
 
 
 def test_unknown_backend_is_rejected():
@@ -108,7 +161,7 @@ def test_whole_runs_agree_between_backends(formulation):
     oddity of that start at tight tolerances (the residual-constraint mode's
     velocity; not resolved), which made this test slow."""
     runs = {}
-    backends = ["reference", "numpy"] + (["numba"] if _numba.AVAILABLE else [])
+    backends = ["numpy"] + (["numba"] if compiled.AVAILABLE else [])
     for b in backends:
         r = fd.simulate(
             slider_crank.build(coords="1N1C"),
@@ -121,7 +174,7 @@ def test_whole_runs_agree_between_backends(formulation):
         )
         assert r.stats["backend"] == b
         runs[b] = slider_crank.probes(r)
-    ref = runs["reference"]
+    ref = runs["numpy"]
     # rtol 1e-8: the runs differ by their step sequences only. Measured: GGL
     # ~1e-8 of the peak, index 3 1.5e-5 (its velocities are outside IDA's
     # error test, solve.py): bounds 1e-6 and 1e-4, far below physical effects
