@@ -5,6 +5,8 @@ constraints, forces -> model (state layout) -> dae (residual, Jacobian) ->
 solve (IDA) -> results.
 """
 
+import functools
+
 from flexdae import scene
 from flexdae.errors import (
     ConstraintError,
@@ -22,16 +24,19 @@ from flexdae.mbs.constraints import Driver, Motion, Prismatic, Revolute, Weld
 from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
 from flexdae.mbs.model import Model
 from flexdae.modes.sets import ModeSet, craig_bampton, mode_set
-from flexdae.post.results import Results
+from flexdae.post.results import Results, Status
+from flexdae.solve import ida as _ida
 
 __version__ = "0.1.0"
 
 
-def simulate(model, t_end, **options):
-    """Integrate ``model`` to ``t_end``; see ``flexdae.solve.simulate``."""
-    from flexdae.solve.ida import simulate as _simulate
-
-    return _simulate(model, t_end, **options)
+@functools.wraps(_ida.simulate)
+def simulate(model, t_end, *args, **options):
+    # flexdae.solve.ida.simulate with its keyword-only options; a wrong name
+    # or a positional option is an InputError naming it (did you mean ...?),
+    # not Python's TypeError
+    _ida.check_option_names(args, options)
+    return _ida.simulate(model, t_end, **options)
 
 
 __all__ = [
@@ -59,6 +64,7 @@ __all__ = [
     "Section",
     "SolverError",
     "SpringDamper",
+    "Status",
     "TorsionalSpringDamper",
     "Weld",
     "craig_bampton",

@@ -3,12 +3,15 @@
 A ``Results`` holds arrays over output times and the little geometry needed
 to turn them into node positions, deformations and joint reactions, so it can
 be saved, loaded and post-processed without the model. It imports no solver
-and no plotting library.
+and no plotting library (h5py only when saving or loading).
+
+A ``Results`` is immutable: a frozen dataclass whose arrays are read-only
+(``results.q[0, 0] = 1`` raises ValueError); views return new arrays.
 
 HDF5 schema (``Results.save``; h5py)::
 
-    /                     attrs: success, message, formulation, flexdae_version,
-                                 options (JSON), stats (JSON)
+    /                     attrs: status, success, message, formulation,
+                                 flexdae_version, options (JSON), stats (JSON)
     /t                    (T,)        output times [s]
     /q, /v, /a            (T, nq)     coordinates, velocities, accelerations
     /lam                  (T, nc)     multipliers (from the index-1 system)
@@ -21,20 +24,71 @@ HDF5 schema (``Results.save``; h5py)::
     /joints/<name>/<body>/moment (T,) couple ON <body> [N m]
     /drift/position, /drift/velocity  (T,) max |Phi|, max |Phi_q v + Phi_t|
     /energy/kinetic, strain, potential (T,) [J]
+
+Files written before ``status`` existed are loaded with the status their
+``success`` attribute implies (REACHED_T_END or SOLVER_FAILURE).
 """
 
 from __future__ import annotations
 
+import enum
 import json
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from flexdae.errors import ModelError
+from flexdae.errors import InputError, ModelError
 
 
-@dataclass
+class Status(enum.StrEnum):
+    """How a run ended; a ``str`` (``Status.DIVERGED == "diverged"``).
+
+    REACHED_T_END
+        The integration reached t_end.
+    SOLVER_FAILURE
+        IDA stopped (step limit, error test or Newton failures, ...).
+    DIVERGED
+        A flexible body's deflection exceeded ``divergence_bound`` x its length.
+    CALLBACK_ERROR
+        An exception was raised while evaluating the model (a force law, a
+        motion) or in the progress callback.
+    """
+
+    REACHED_T_END = "reached_t_end"
+    SOLVER_FAILURE = "solver_failure"
+    DIVERGED = "diverged"
+    CALLBACK_ERROR = "callback_error"
+
+
+def _frozen(a):
+    """A read-only array (a view of ``a`` when it is already an ndarray of floats)."""
+    if a is None:
+        return None
+    a = np.asarray(a)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
 class BodyInfo:
+    """What results keep of a body: its slice in q and, if flexible, its nodal basis.
+
+    Attributes
+    ----------
+    name : str
+    slice : slice
+        The body's coordinates [x, y, theta, q_f...] in q.
+    kind : {"rigid", "flexible"}
+    Psi : ndarray, shape (ndof, m), or None
+        Nodal DOFs (x, y, rotation per node, body frame) per unit elastic coordinate.
+    x0 : ndarray, shape (n_nodes,), or None
+        Undeformed node abscissae in the body frame [m].
+    labels : tuple of str
+        Names of the elastic coordinates.
+    """
+
     name: str
     slice: slice
     kind: str  # "rigid" or "flexible"
@@ -42,14 +96,20 @@ class BodyInfo:
     x0: np.ndarray | None = None  # (n_nodes,)
     labels: tuple = ()
 
+    def __post_init__(self):
+        object.__setattr__(self, "Psi", _frozen(self.Psi))
+        object.__setattr__(self, "x0", _frozen(self.x0))
+        object.__setattr__(self, "labels", tuple(self.labels))
 
-@dataclass
+
+@dataclass(frozen=True)
 class Results:
-    """Output of ``simulate``: scipy-like (success, message, t, ...) plus views.
+    """Output of ``simulate``: scipy-like (status, success, message, t, ...) plus views.
 
     Attributes
     ----------
-    success : bool
+    status : Status
+        How the run ended; test it rather than parse ``message``.
     message : str
     formulation : str
     t : ndarray, shape (T,) [s]
@@ -66,7 +126,7 @@ class Results:
         ``{"slice": slice, "bodies": {body: {"force": (T, 2), "moment": (T,)}}}``.
     drift : dict[str, ndarray]
         ``position``: max |Phi| [m or rad]; ``velocity``: max |Phi_q v + Phi_t|
-        of the integrated velocities (index 3: before their projection, solve.py).
+        of the integrated velocities (index 3: before their projection, solve/ida.py).
     energy : dict[str, ndarray]
         ``kinetic``, ``strain``, ``potential`` [J].
     stats : dict
@@ -75,9 +135,11 @@ class Results:
         last_step [s], backend, linsolver, ...
     options : dict
         The options of the run.
+    success : bool
+        ``status == Status.REACHED_T_END`` (a property).
     """
 
-    success: bool
+    status: Status
     message: str
     formulation: str
     t: np.ndarray
@@ -94,6 +156,38 @@ class Results:
     energy: dict
     stats: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        try:
+            status = Status(self.status)
+        except ValueError:
+            raise InputError(
+                f"Results: status must be one of {[s.value for s in Status]}, got {self.status!r}"
+            ) from None
+        put = object.__setattr__
+        put(self, "status", status)
+        for k in ("t", "q", "v", "a", "lam", "mu"):
+            put(self, k, _frozen(getattr(self, k)))
+        put(self, "coord_names", tuple(self.coord_names))
+        put(self, "row_names", tuple(self.row_names))
+        put(self, "drift", {k: _frozen(x) for k, x in self.drift.items()})
+        put(self, "energy", {k: _frozen(x) for k, x in self.energy.items()})
+        joints = {}
+        for name, j in self.joints.items():
+            per = {
+                b: {"force": _frozen(fm["force"]), "moment": _frozen(fm["moment"])}
+                for b, fm in j["bodies"].items()
+            }
+            joints[name] = {"slice": j["slice"], "bodies": per}
+        put(self, "joints", joints)
+        put(self, "bodies", dict(self.bodies))
+        put(self, "stats", dict(self.stats))
+        put(self, "options", dict(self.options))
+
+    @property
+    def success(self) -> bool:
+        """Whether the run reached t_end."""
+        return self.status is Status.REACHED_T_END
 
     # -- views ------------------------------------------------------------------
     def _body(self, name) -> BodyInfo:
@@ -178,7 +272,7 @@ class Results:
     def summary(self) -> str:
         s = self.stats
         lines = [
-            f"{'success' if self.success else 'FAILED'}: {self.message}",
+            f"{'success' if self.success else 'FAILED'} ({self.status.value}): {self.message}",
             f"formulation {self.formulation}, {len(self.t)} outputs to t = {self.t[-1]:.6g} s",
             f"steps {s.get('steps')}, residual calls {s.get('residual_calls')}, "
             f"jacobian calls {s.get('jacobian_calls')}, wall time {s.get('wall_time', 0):.3f} s",
@@ -192,9 +286,10 @@ class Results:
         """Write the schema in the module docstring to an HDF5 file."""
         import h5py
 
-        from . import __version__
+        from flexdae import __version__
 
         with h5py.File(path, "w") as h:
+            h.attrs["status"] = self.status.value
             h.attrs["success"] = self.success
             h.attrs["message"] = self.message
             h.attrs["formulation"] = self.formulation
@@ -258,8 +353,13 @@ class Results:
                         for bn in order
                     },
                 }
+            if "status" in h.attrs:
+                status = Status(str(h.attrs["status"]))
+            else:  # written before status existed
+                ok = bool(h.attrs["success"])
+                status = Status.REACHED_T_END if ok else Status.SOLVER_FAILURE
             return cls(
-                success=bool(h.attrs["success"]),
+                status=status,
                 message=str(h.attrs["message"]),
                 formulation=str(h.attrs["formulation"]),
                 t=h["t"][()],

@@ -41,19 +41,32 @@ steps of order 5 but 6x and 2.3x its wall time, with 5-7x the Jacobian
 evaluations), first step chosen by IDA. Steps are counted as step attempts,
 from the times of residual calls (``stats["steps"]``).
 
-Absolute tolerances per variable type, from ``rtol`` and the model's
-length scale L (largest body size): frame positions rtol*L; angles rtol;
-elastic coordinates rtol*L*1e-2 in translation units (divided by the largest
-nodal translation of each mode); velocities the same times a frequency scale
-(max of 1 rad/s and the initial angular speeds).
+Absolute tolerances per variable type (``tolerances``), from ``rtol`` and
+the model's length scale L (largest body size), with the coordinate types
+of ``StateLayout``: frame positions rtol*L; frame angles rtol; elastic
+coordinates rtol*L*1e-2 in translation units (divided by the largest nodal
+translation of each mode), or, for a coordinate that moves no node (a nodal
+rotation of a consistent-mass "Nodal" set), rtol*L*1e-2 / L_body as a slope
+(divided by its largest nodal rotation); velocities the same times a
+frequency scale (max of 1 rad/s and the initial angular speeds).
+
+Output loop. All output times come back from one ``IDA.solve(t_out, ...)``
+call (scikit-sundae's C loop over IDASolve in normal mode, stopping at
+t_end). The divergence bound is IDA's root function (``_Watch``), evaluated
+once per internal step: a terminal root where a flexible body's largest
+nodal translation reaches ``divergence_bound`` x its length. The progress
+callback is called from it too, with the latest output time passed.
+An exception in a callback (a force law, the progress callback) is kept and
+turned into a NaN residual, so IDA stops with the outputs up to there
+instead of losing them to the exception.
 """
 
 from __future__ import annotations
 
-import difflib
 import logging
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,7 +83,7 @@ from flexdae.errors import (
     check_positive,
 )
 from flexdae.mbs.model import Model
-from flexdae.post.results import BodyInfo, Results
+from flexdae.post.results import BodyInfo, Results, Status
 
 log = logging.getLogger(__name__)
 
@@ -78,35 +91,37 @@ EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
-
-_OPTIONS = {
-    "formulation": "ggl",
-    "rtol": 1e-6,
-    "atol": None,
-    "dt_out": None,
-    "t_out": None,
-    "t0": 0.0,
-    "initial": "undeformed",
-    "max_num_steps": 100_000,
-    "first_step": 0.0,
-    "max_step": 0.0,
-    "max_order": 5,
-    "linsolver": "auto",
-    "jacobian": "analytic",
-    "backend": "auto",
-    "divergence_bound": 0.5,
-    "progress": None,
-}
+_IDA_ROOT_RETURN = 2  # IDASolve's flag at a root of the root function (SUNDIALS ida.h)
 
 
-def _check_options(options):
-    unknown = [k for k in options if k not in _OPTIONS]
+def check_option_names(args: tuple, options: dict) -> None:
+    """Reject positional or unknown options of ``simulate`` by name (InputError).
+
+    Parameters
+    ----------
+    args : tuple
+        Positional arguments after ``model, t_end`` (there must be none).
+    options : dict
+        Keyword arguments; each must be one of ``OPTIONS``.
+    """
+    if args:
+        raise InputError(
+            f"simulate: options are keyword-only, got {len(args)} extra positional "
+            f"argument(s) {args!r}; write e.g. simulate(model, t_end, rtol=1e-6)"
+        )
+    unknown = [k for k in options if k not in OPTIONS]
     if unknown:
+        import difflib
+
         k = unknown[0]
-        close = difflib.get_close_matches(k, list(_OPTIONS), n=1)
+        close = difflib.get_close_matches(k, list(OPTIONS), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise InputError(f"simulate: unknown option {k!r}{hint} (options: {sorted(_OPTIONS)})")
-    opts = {**_OPTIONS, **options}
+        raise InputError(f"simulate: unknown option {k!r}{hint} (options: {sorted(OPTIONS)})")
+
+
+def _check_options(opts: dict) -> dict:
+    """Validate the values of simulate's options; returns a copy to complete."""
+    opts = dict(opts)
     if opts["formulation"] not in FORMULATIONS:
         raise InputError(
             f"simulate: formulation must be one of {FORMULATIONS}, got {opts['formulation']!r}"
@@ -133,6 +148,8 @@ def _check_options(options):
         raise InputError(
             f"simulate: progress must be a callable(t) or None, got {opts['progress']!r}"
         )
+    if not isinstance(opts["throw"], bool):
+        raise InputError(f"simulate: throw must be True or False, got {opts['throw']!r}")
     return opts
 
 
@@ -181,20 +198,32 @@ def length_scale(model: Model) -> float:
 
 
 def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndarray:
-    """Per-variable absolute tolerances (see module docstring)."""
-    model = system.model
+    """Per-variable absolute tolerances (module docstring), shape (N,).
+
+    Parameters
+    ----------
+    system : dae.System
+    q0, v0 : ndarray, shape (nq,)
+        Consistent initial coordinates and velocities (v0 sets the frequency scale).
+    rtol : float
+    formulation : {"ggl", "index3"}
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Finite and positive; ``EXCLUDED`` for the variables out of the error test.
+    """
+    model, L = system.model, system.layout
     Lref = length_scale(model)
     wref = max(1.0, float(np.abs([b.angular_velocity for b in model.bodies]).max()))
-    wref = max(wref, float(np.abs(v0[[s.start + 2 for s in system.sl]]).max()))
+    wref = max(wref, float(np.abs(v0[L.theta_indices]).max()))
     aq = np.empty(system.nq)
-    for b, s in zip(model.bodies, system.sl):
-        aq[s.start : s.start + 2] = rtol * Lref
-        aq[s.start + 2] = rtol
+    aq[L.translation_mask] = rtol * Lref
+    aq[L.angle_mask] = rtol
+    for b in model.bodies:
         if b.n_elastic:
-            Psi = b.modes.Psi
-            trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
-            aq[s.start + 3 : s.stop] = rtol * Lref * 1e-2 / trans
-    n = system.layout.size(formulation)
+            aq[L.elastic_coordinates(b.name)] = _elastic_tolerances(b, rtol * Lref * 1e-2)
+    n = L.size(formulation)
     atol = np.full(n, EXCLUDED)
     atol[: system.nq] = aq
     if formulation == "ggl":
@@ -202,8 +231,51 @@ def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndar
     return atol
 
 
-def simulate(model: Model, t_end: float, **options) -> Results:
+def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
+    """atol of a body's elastic coordinates from a nodal translation tolerance [m].
+
+    A coordinate whose nodal vector moves some node gets ``atol_length``
+    divided by its largest nodal translation; one that moves none (a nodal
+    rotation DOF of a consistent-mass "Nodal" set, whose translation rows are
+    exactly zero) gets the slope ``atol_length / L_body`` divided by its
+    largest nodal rotation, so it stays in IDA's error test.
+    """
+    Psi = body.modes.Psi
+    trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
+    rot = np.abs(Psi[2::3]).max(axis=0)
+    moves = trans > 1e-12 * max(float(trans.max()), 1e-300)
+    out = np.empty(Psi.shape[1])
+    out[moves] = atol_length / trans[moves]
+    slope = atol_length / body.modes.beam.length
+    out[~moves] = slope / np.where(rot[~moves] > 0, rot[~moves], 1.0)
+    return out
+
+
+def simulate(
+    model: Model,
+    t_end: float,
+    *,
+    formulation: str = "ggl",
+    rtol: float = 1e-6,
+    atol: np.ndarray | float | None = None,
+    dt_out: float | None = None,
+    t_out: np.ndarray | None = None,
+    t0: float = 0.0,
+    initial: str = "undeformed",
+    max_num_steps: int = 100_000,
+    first_step: float = 0.0,
+    max_step: float = 0.0,
+    max_order: int = 5,
+    linsolver: str = "auto",
+    jacobian: str = "analytic",
+    backend: str = "auto",
+    divergence_bound: float = 0.5,
+    progress: Callable[[float], None] | None = None,
+    throw: bool = True,
+) -> Results:
     """Integrate a model from t0 to t_end with IDA.
+
+    Every option is checked before anything is integrated.
 
     Parameters
     ----------
@@ -213,60 +285,88 @@ def simulate(model: Model, t_end: float, **options) -> Results:
     formulation : {"ggl", "index3"}
         Stabilized index-2 (Gear-Gupta-Leimkuhler, default) or index 3.
     rtol : float
-        Relative tolerance (default 1e-6); atol follows per variable type.
-    atol : ndarray, optional
-        Override the absolute tolerances (length of the DAE state).
+        Relative tolerance in [1e-14, 0.1] (default 1e-6); atol follows per
+        variable type (``tolerances``).
+    atol : float or ndarray, shape (N,), optional
+        Override the absolute tolerances: a scalar or one per DAE variable.
     dt_out : float, optional
-        Output interval [s]; default (t_end - t0)/1000. Or give ``t_out``.
-    t_out : array_like, optional
-        Explicit output times (first = t0).
+        Output interval [s]; default (t_end - t0)/1000. The last interval
+        ends at t_end (shorter if dt_out does not divide the span).
+    t_out : array_like, shape (T,), optional
+        Explicit output times [s], strictly increasing from t0 to t_end
+        (instead of ``dt_out``).
+    t0 : float
+        Start time [s] (default 0).
     initial : {"undeformed", "quasi-static"}
-        Initial elastic state.
-    max_num_steps, first_step, max_step, max_order : IDA options.
+        Initial elastic state (``dae.initial.consistent_state``).
+    max_num_steps : int
+        IDA's limit of internal steps between two output times (default 100000).
+    first_step : float
+        First step size [s]; 0 (default) lets IDA choose.
+    max_step : float
+        Largest step size [s]; 0 (default) means no limit.
+    max_order : int
+        Largest BDF order, 1..5 (default 5).
+    linsolver : {"auto", "dense", "lapackdense", "sparse"}
+        Linear solver (module docstring).
+    jacobian : {"analytic", "dq"}
+        flexdae's analytic Jacobian or scikit-sundae's difference quotient.
+    backend : {"auto", "numba", "numpy", "reference"}
+        Residual and Jacobian implementation (``dae.BACKENDS``).
     divergence_bound : float
-        Stop with a SolverError when a flexible body's largest nodal
-        deflection exceeds this fraction of its length (default 0.5: far past
-        the range of a linear elastic model, and of the von Karman strain).
+        Stop (status DIVERGED) when a flexible body's largest nodal
+        translation exceeds this fraction of its length (default 0.5: far
+        past the range of a linear elastic model, and of the von Karman
+        strain). Checked at every internal step.
     progress : callable(t) or None
-        Called at each output time.
+        Called as the integration passes output times, with the latest
+        output time passed [s] (at most once per internal step).
+    throw : bool
+        True (default): a run that stops early raises SolverError, with
+        the partial results in ``err.results``. False: return the partial
+        results; test ``results.status`` (or ``results.success``).
 
     Returns
     -------
     Results
+        ``status`` REACHED_T_END, or (``throw=False``) SOLVER_FAILURE,
+        DIVERGED or CALLBACK_ERROR with the outputs up to the stop (for
+        DIVERGED, the last time is where the bound was crossed).
 
     Raises
     ------
     InputError, ModelError, ConstraintError, InitialConditionError
         Before integration.
     SolverError
-        If IDA stops; ``err.results`` holds the partial results.
+        If IDA stops early and ``throw`` is True; ``err.results`` holds the
+        partial results (with their status), ``err.t`` the time reached.
     """
     import sksundae as sun
 
-    opts = _check_options(options)
-    t0 = check_number("simulate", "t0", opts["t0"])
+    given = locals()
+    opts = _check_options({k: given[k] for k in OPTIONS})
+    t0 = check_number("simulate", "t0", t0)
     if isinstance(t_end, bool) or not isinstance(t_end, int | float | np.integer | np.floating):
         raise InputError(f"simulate: t_end must be a number, got {t_end!r}")
     t_end = float(t_end)
     if not np.isfinite(t_end) or t_end <= t0:
         raise InputError(f"simulate: t_end must be finite and > t0 = {t0}, got {t_end!r}")
     t_out = _output_times(opts, t0, t_end)
-    formulation = opts["formulation"]
 
     t_build = time.perf_counter()
     system = System(model)
     q0, v0 = model.initial_coordinates()
-    q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=opts["initial"])
-    N = system.layout.size(formulation)
+    q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=initial)
+    L = system.layout
+    N = L.size(formulation)
     if opts["linsolver"] == "auto":
         opts["linsolver"] = "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
     y0 = np.zeros(N)
     yp0 = np.zeros(N)
-    L = system.layout
     y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
     yp0[L.q()], yp0[L.v()] = v, a
-    if opts["atol"] is not None:
-        atol = np.asarray(check_finite("simulate", "atol", opts["atol"]), float).reshape(-1)
+    if atol is not None:
+        atol = np.asarray(check_finite("simulate", "atol", atol), float).reshape(-1)
         if atol.size not in (1, N) or np.any(atol <= 0):
             raise InputError(
                 f"simulate: atol must be positive, a scalar or one per DAE variable ({N}), "
@@ -274,12 +374,13 @@ def simulate(model: Model, t_end: float, **options) -> Results:
             )
         atol = np.broadcast_to(atol, (N,)).copy()
     else:
-        atol = tolerances(system, q, v, opts["rtol"], formulation)
+        atol = tolerances(system, q, v, rtol, formulation)
 
     counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
-    residual = system.residual_function(formulation, opts["backend"])
-    jacobian = system.jacobian_function(formulation, opts["backend"])
+    residual = system.residual_function(formulation, backend)
+    jac_fn = system.jacobian_function(formulation, backend)
+    watch = _Watch(system, t_out, divergence_bound, progress)
 
     def res(t, y, yp, out):
         # IDA calls the residual at t_n + h in every Newton iteration of a step
@@ -291,36 +392,124 @@ def simulate(model: Model, t_end: float, **options) -> Results:
             if t > counts["t_last"]:  # not a retry after a rejected attempt
                 counts["h_last"] = t - counts["t_last"]
             counts["t_last"] = t
-        residual(t, y, yp, out)
+        if watch.error is not None:
+            out.fill(np.nan)  # IDA fails the step: its Newton iteration cannot converge
+            return
+        try:
+            residual(t, y, yp, out)
+        except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
+            watch.fail(exc)
+            out.fill(np.nan)
 
     def jac(t, y, yp, r, cj, JJ):
         counts["jac"] += 1
-        jacobian(t, y, yp, r, cj, JJ)
+        if watch.error is not None:
+            return
+        try:
+            jac_fn(t, y, yp, r, cj, JJ)
+        except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
+            watch.fail(exc)
 
     pattern = None
-    if opts["linsolver"] == "sparse" or opts["jacobian"] == "dq":
+    if opts["linsolver"] == "sparse" or jacobian == "dq":
         pattern = sparsity_pattern(system, formulation)
         nnz = pattern.nnz
-    if opts["linsolver"] == "sparse" and opts["jacobian"] == "analytic":
+    if opts["linsolver"] == "sparse" and jacobian == "analytic":
         rows, cols = pattern.indices, np.repeat(np.arange(N), np.diff(pattern.indptr))
         dense = np.empty((N, N))
 
         def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
             counts["jac"] += 1
-            jacobian(t, y, yp, r, cj, dense)
+            if watch.error is not None:
+                return
+            try:
+                jac_fn(t, y, yp, r, cj, dense)
+            except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
+                watch.fail(exc)
+                return
             JJ[:] = dense[rows, cols]
 
     with warnings.catch_warnings():
         # sksundae warns that its DQ routine yields to jacfn when both a
         # sparsity pattern (for the sparse solver) and jacfn are given: intended.
         warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
-        ida = _make_ida(sun, res, jac, pattern, atol, system, N, opts)
+        ida = _make_ida(sun, res, jac, pattern, atol, system, N, opts, watch)
     # one call before the clock starts: compiles the numba residual on first use
     # (cached on disk afterwards) and raises model errors before any integration
     residual(t0, y0, yp0, np.empty(N))
     build_time = time.perf_counter() - t_build
-    run = _Run(system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time)
+    run = _Run(system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time, watch)
     return _integrate(ida, run)
+
+
+OPTIONS = tuple(simulate.__kwdefaults__)  # simulate's keyword-only options, in order
+
+
+class _Watch:
+    """IDA's root function: the divergence bound and the progress callback.
+
+    One root, g = bound - max over flexible bodies of (largest nodal
+    translation / body length), terminal: IDA stops where a body's deflection
+    reaches ``bound`` x its length. g is -1 once a callback has failed
+    (``fail``) or if a deflection is not finite. IDA evaluates it after each
+    step and at each output time, so it is one matrix product: W maps the
+    elastic coordinates of all flexible bodies to their nodal translations
+    divided by the body's length (block diagonal, rows x and y of Psi).
+    scikit-sundae sets ``terminal`` and ``direction`` on it.
+    """
+
+    def __init__(self, system, t_out, bound, progress):
+        L = system.layout
+        flex = [b for b in system.model.bodies if b.n_elastic]
+        self.lengths = [b.modes.beam.length for b in flex]
+        blocks = [b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2] for b in flex]
+        slices = [L.elastic_coordinates(b.name) for b in flex]
+        self.rows = np.cumsum([0] + [B.shape[0] for B in blocks])  # body k: rows[k]:rows[k+1]
+        self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
+        col = 0
+        for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
+            self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
+            col += B.shape[1]
+        # the elastic coordinates in y: a slice for one body (no copy), else indices
+        idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
+        self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
+        self.flex = bool(flex)
+        self.t_out, self.bound, self.progress = t_out, bound, progress
+        self.k_reported = 0  # index of the last output time passed to progress
+        self.error = None  # the first exception raised in a callback
+
+    @property
+    def needed(self) -> bool:
+        return self.flex or self.progress is not None
+
+    def fail(self, exc: BaseException) -> None:
+        if self.error is None:
+            self.error = exc
+
+    def worst_deflection(self, y) -> tuple[float, float]:
+        """The largest nodal translation [m] of the body nearest its bound, and its length."""
+        u = np.abs(self.W @ y[self.cols])
+        k = int(np.argmax([u[a:b].max() for a, b in zip(self.rows[:-1], self.rows[1:])]))
+        return float(u[self.rows[k] : self.rows[k + 1]].max() * self.lengths[k]), self.lengths[k]
+
+    def __call__(self, t, y, yp, events):
+        if self.error is not None:
+            events[0] = -1.0
+            return
+        if self.flex:
+            g = self.bound - np.abs(self.W @ y[self.cols]).max()
+            events[0] = g if g == g else -1.0  # NaN: stop
+        else:
+            events[0] = 1.0
+        if self.progress is not None:
+            k = int(np.searchsorted(self.t_out, t, side="right")) - 1
+            if k > self.k_reported:
+                self.k_reported = k
+                try:
+                    self.progress(float(self.t_out[k]))
+                except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
+                    self.fail(exc)
+                    events[0] = -1.0
 
 
 @dataclass(frozen=True)
@@ -337,9 +526,11 @@ class _Run:
     residual: object
     jacobian_nonzeros: int
     build_time: float
+    watch: _Watch
 
 
-def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
+def _make_ida(sun, res, jac, pattern, atol, system, N, opts, watch):
+    events = {"eventsfn": watch, "num_events": 1} if watch.needed else {}
     return sun.ida.IDA(
         res,
         jacfn=jac if opts["jacobian"] == "analytic" else None,
@@ -352,57 +543,114 @@ def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
         max_step=opts["max_step"],
         max_order=opts["max_order"],
         algebraic_idx=list(range(2 * system.nq, N)),
+        **events,
     )
+
+
+@dataclass(frozen=True)
+class _Solution:
+    """IDA's outputs: rows at t_out[0..k], and the time reached if it stopped early."""
+
+    t: np.ndarray
+    y: np.ndarray
+    yp: np.ndarray
+    status: int
+    success: bool
+    message: str
+    njev: int
+
+
+def _solve(ida, t_out, y0, yp0) -> _Solution:
+    """All output times in one scikit-sundae call (IDA.solve, normal mode, tstop t_end).
+
+    IDA.solve with two times returns IDA's internal steps instead, so a grid
+    of two (t0, t_end) is one IDA.step to t_end.
+    """
+    if t_out.size > 2:
+        r = ida.solve(t_out, y0, yp0)
+        return _Solution(r.t, r.y, r.yp, r.status, r.success, r.message, r.njev)
+    ida.init_step(t_out[0], y0, yp0)
+    r = ida.step(float(t_out[1]), "normal", None)
+    return _Solution(
+        np.array([t_out[0], r.t]),
+        np.vstack([y0, r.y]),
+        np.vstack([yp0, r.yp]),
+        r.status,
+        r.success,
+        r.message,
+        r.njev,
+    )
+
+
+def _past_the_bound(ida, sol: _Solution, t_out) -> _Solution:
+    """After the divergence root: replace its row by the next output time.
+
+    The results of a diverged run then end, as the output grid, at the first
+    output time past the bound (IDA restarted at the root: init_step, one
+    step in normal mode). Where that fails, the row at the root is kept.
+    """
+    k = int(np.searchsorted(t_out, sol.t[-1], side="left"))
+    if k >= t_out.size:
+        return sol
+    ida.init_step(float(sol.t[-1]), sol.y[-1], sol.yp[-1])
+    r = ida.step(float(t_out[k]), "normal", None)
+    if not r.success or r.t != t_out[k]:
+        return sol
+    return _Solution(
+        np.append(sol.t[:-1], r.t),
+        np.vstack([sol.y[:-1], r.y]),
+        np.vstack([sol.yp[:-1], r.yp]),
+        sol.status,
+        sol.success,
+        sol.message,
+        r.njev,
+    )
+
+
+_HINTS = {
+    Status.SOLVER_FAILURE: "try a tighter rtol, formulation='ggl', a smaller max_step, or check "
+    "the model near this time for a singular configuration",
+    Status.CALLBACK_ERROR: "an exception was raised while evaluating the model",
+    Status.DIVERGED: "the elastic coordinates grew without bound: the linear model may be "
+    "unstable here (spin rate above the first bending frequency?); try "
+    "geometric stiffening or a stiffer body",
+}
 
 
 def _integrate(ida, run: _Run) -> Results:
     system, formulation, opts, counts = run.system, run.formulation, run.opts, run.counts
-    t_out, y0, residual = run.t_out, run.y0, run.residual
-    model, t0 = system.model, float(t_out[0])
+    t_out, y0, watch = run.t_out, run.y0, run.watch
     N = y0.size
-    L = system.layout
-
     T = t_out.size
-    Y = np.empty((T, N))
-    Y[0] = y0
-    k_done = 1
-    ida_jac_evals = 0
-    failure = None
-    bound = opts["divergence_bound"]
-    # divergence check on the nodal translations (rows x, y of Psi), not rotations
-    flex = [
-        (s, b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2], b.modes.beam.length)
-        for b, s in zip(model.bodies, system.sl)
-        if b.n_elastic
-    ]
+
     wall0 = time.perf_counter()
-    ida.init_step(t0, y0, run.yp0)
-    for k in range(1, T):
-        try:
-            r = ida.step(t_out[k])
-        except Exception as exc:  # an error raised inside a callback
-            failure = ("callback", f"{type(exc).__name__}: {exc}", None)
-            break
-        if not r.success:
-            failure = ("ida", r.message, r)
-            break
-        Y[k] = r.y
-        k_done = k + 1
-        ida_jac_evals = r.njev
-        for s, Psi, Lb in flex:
-            defl = np.abs(Psi @ r.y[s][3:]).max()
-            if not np.isfinite(defl) or defl > bound * Lb:
-                failure = (
-                    "diverged",
-                    f"elastic deflection {defl:.3e} m exceeds {bound:g} x body length {Lb:g} m",
-                    None,
-                )
-                break
-        if failure:
-            break
-        if opts["progress"] is not None:
-            opts["progress"](t_out[k])
+    sol = _solve(ida, t_out, y0, run.yp0)
+    if sol.status == _IDA_ROOT_RETURN and watch.error is None:
+        sol = _past_the_bound(ida, sol, t_out)
     wall = time.perf_counter() - wall0
+
+    # sol holds t_out[0..k] and, if IDA stopped early, one more row at the
+    # time it reached (a root: where the bound was crossed; a failure: its t_n)
+    n_out = min(int(np.searchsorted(t_out, sol.t[-1], side="right")), T)
+    while n_out > 0 and sol.t[n_out - 1] != t_out[n_out - 1]:
+        n_out -= 1  # the extra row fell on no output time
+    status, why, t_fail = Status.REACHED_T_END, "reached t_end", float(sol.t[-1])
+    keep = n_out
+    if watch.error is not None:
+        exc = watch.error
+        status, why = Status.CALLBACK_ERROR, f"{type(exc).__name__}: {exc}"
+        t_fail = float(t_out[n_out - 1])
+    elif sol.status == _IDA_ROOT_RETURN:
+        # the terminal root of _Watch, then on to the next output (_past_the_bound)
+        status = Status.DIVERGED
+        keep = sol.t.size
+        t_fail = float(sol.t[-1])
+        defl, Lb = watch.worst_deflection(sol.y[-1])
+        why = f"elastic deflection {defl:.3e} m exceeds {watch.bound:g} x body length {Lb:g} m"
+    elif not sol.success or n_out < T:
+        status, why = Status.SOLVER_FAILURE, sol.message
+    Y = sol.y[:keep]
+    t_res = sol.t[:keep].copy()
 
     stats = {
         "jacobian": opts["jacobian"],
@@ -410,7 +658,7 @@ def _integrate(ida, run: _Run) -> Results:
         "jacobian_nonzeros": run.jacobian_nonzeros,
         "steps": counts["steps"],
         "residual_calls": counts["res"],
-        "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else ida_jac_evals,
+        "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else int(sol.njev),
         "wall_time": wall,
         "build_time": run.build_time,
         "n_states": N,
@@ -420,40 +668,39 @@ def _integrate(ida, run: _Run) -> Results:
         "backend": system.backend_used.get(formulation, opts["backend"]),
     }
     t_post = time.perf_counter()
-    results = _postprocess(system, formulation, t_out[:k_done], Y[:k_done], stats, opts)
+    parts = _postprocess(system, formulation, t_res, Y)
     stats["post_time"] = time.perf_counter() - t_post
-    if failure is None:
+    results = Results(
+        status=status,
+        message=why,
+        formulation=formulation,
+        stats=stats,
+        options={k: v for k, v in opts.items() if k not in ("progress", "atol", "t_out", "throw")},
+        **parts,
+    )
+    if status is Status.REACHED_T_END:
         return results
-    kind, why, r = failure
-    t_fail = float(t_out[k_done - 1])
-    results.success = False
-    results.message = why
-    names = L.state_names(formulation)
     worst = ""
-    if r is not None:
+    if status is Status.SOLVER_FAILURE:
+        names = system.layout.state_names(formulation)
         out = np.zeros(N)
         try:
-            residual(float(r.t), r.y, r.yp, out)
+            run.residual(float(sol.t[-1]), sol.y[-1], sol.yp[-1], out)
             idx = np.argsort(-np.abs(out))[:3]
             worst = "; largest residuals: " + ", ".join(f"{names[i]} = {out[i]:.2e}" for i in idx)
         except Exception:  # noqa: BLE001 - diagnostics only
             worst = ""
-        t_fail = float(r.t)
-    hint = {
-        "ida": "try a tighter rtol, formulation='ggl', a smaller max_step, or check the model "
-        "near this time for a singular configuration",
-        "callback": "an exception was raised while evaluating the model",
-        "diverged": "the elastic coordinates grew without bound: the linear model may be "
-        "unstable here (spin rate above the first bending frequency?); try "
-        "geometric stiffening or a stiffer body",
-    }[kind]
-    raise SolverError(
-        f"IDA stopped at t = {t_fail:.6g} s (last output {t_out[k_done - 1]:.6g} s, last step "
-        f"{stats['last_step']:.3e} s, {stats['steps']} steps): {why}{worst}. Hint: {hint}. "
-        "Partial results up to the last output are in err.results",
+    error = SolverError(
+        f"IDA stopped at t = {t_fail:.6g} s (last output {t_res[-1]:.6g} s, last step "
+        f"{stats['last_step']:.3e} s, {stats['steps']} steps): {why}{worst}. Hint: "
+        f"{_HINTS[status]}. Partial results up to the last output are in err.results",
         results=results,
         t=t_fail,
     )
+    if opts["throw"]:
+        raise error
+    log.info("%s", error)  # throw=False: the caller tests results.status
+    return results
 
 
 def sparsity_pattern(system: System, formulation: str):
@@ -476,7 +723,8 @@ def sparsity_pattern(system: System, formulation: str):
 _CHUNK = 2000  # output times per batched post-processing call
 
 
-def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
+def _postprocess(system: System, formulation, t, Y) -> dict:
+    """The Results fields computed from the integrated states Y, shape (T, N)."""
     L = system.layout
     T = t.size
     q, v = Y[:, L.q()], Y[:, L.v()]
@@ -505,6 +753,35 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
             )
         else:
             bodies[b.name] = BodyInfo(b.name, s, "rigid")
+    return {
+        "t": t,
+        "q": q,
+        "v": v,
+        "a": a,
+        "lam": lam,
+        "mu": Y[:, L.mu()] if formulation == "ggl" else None,
+        "coord_names": L.coord_names,
+        "row_names": L.row_names,
+        "bodies": bodies,
+        "joints": _joint_reactions(system, lam),
+        "drift": {"position": dpos, "velocity": dvel},
+        "energy": energy,
+    }
+
+
+def _joint_reactions(system: System, lam: np.ndarray) -> dict:
+    """Force and moment ON each body BY each joint over time, -L^T lam (Haug 1989, 6.6).
+
+    Parameters
+    ----------
+    lam : ndarray, shape (T, nc)
+
+    Returns
+    -------
+    dict
+        ``{joint: {"slice": slice, "bodies": {body: {"force": (T, 2) [N], "moment": (T,) [N m]}}}}``
+    """
+    T = lam.shape[0]
     joints = {}
     names = [b.name for b in system.model.bodies]
     for c, sl in zip(system.constraints, system.cl):
@@ -512,7 +789,7 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
         for tm in c.terms:
             bname = names[tm.body]
             ent = per.setdefault(bname, {"force": np.zeros((T, 2)), "moment": np.zeros(T)})
-            gen = -lam[:, sl] @ tm.L  # (T, dim): -L^T lam
+            gen = -lam[:, sl] @ tm.L  # (T, dim): -L^T lam, all output times at once
             if tm.kin.dim == 2:
                 ent["force"] += gen
             elif tm.kin.k == 2:
@@ -520,22 +797,4 @@ def _postprocess(system: System, formulation, t, Y, stats, opts) -> Results:
             elif tm.kin.k in (0, 1):
                 ent["force"][:, tm.kin.k] += gen[:, 0]
         joints[c.name] = {"slice": sl, "bodies": per}
-    return Results(
-        success=True,
-        message="reached t_end",
-        formulation=formulation,
-        t=t,
-        q=q,
-        v=v,
-        a=a,
-        lam=lam,
-        mu=Y[:, L.mu()] if formulation == "ggl" else None,
-        coord_names=L.coord_names,
-        row_names=L.row_names,
-        bodies=bodies,
-        joints=joints,
-        drift={"position": dpos, "velocity": dvel},
-        energy=energy,
-        stats=stats,
-        options={k: v for k, v in opts.items() if k not in ("progress", "atol", "t_out")},
-    )
+    return joints

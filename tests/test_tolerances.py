@@ -1,0 +1,118 @@
+"""Absolute tolerances per coordinate type, and the state layout they come from.
+
+The bug fixed here: a consistent-mass "Nodal" rod keeps its nodal rotations
+as coordinates (lumped mass condenses them out), their nodal vectors move no
+node, and the old tolerance (divided by the largest nodal translation) was
+inf for them: numpy warned of a division by zero and IDA left the rotations
+out of its error test. They now get a slope tolerance, rtol * L * 1e-2 /
+L_rod.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from cases import slider_crank as sc
+from flexdae.dae.initial import consistent_state
+from flexdae.dae.system import System
+from flexdae.solve import ida
+
+RTOL = 1e-6
+
+
+def system(**params) -> System:
+    return System(sc.build(**params))
+
+
+# -- the layout ---------------------------------------------------------------------
+@pytest.mark.parametrize("params", [{"coords": "1N1C"}, {"coords": "Nodal", "mass": "consistent"}])
+def test_layout_slices_and_masks_cover_q_once(params):
+    s = system(**params)
+    L = s.layout
+    masks = np.vstack([L.translation_mask, L.angle_mask, L.elastic_mask]).astype(int)
+    assert np.all(masks.sum(axis=0) == 1) and masks.shape == (3, L.nq)
+    for name, sl in L.bodies.items():
+        f, e = L.frame(name), L.elastic_coordinates(name)
+        assert (f.start, f.stop, e.start, e.stop) == (sl.start, sl.start + 3, sl.start + 3, sl.stop)
+        assert L.coord_names[L.theta(name)] == f"{name}.theta"
+        assert [L.coord_names[i] for i in range(f.start, f.stop - 1)] == [f"{name}.x", f"{name}.y"]
+        assert all(L.coord_names[i].startswith(f"{name}.q[") for i in range(e.start, e.stop))
+    assert L.elastic_coordinates("crank") == slice(3, 3)  # rigid: empty
+    np.testing.assert_array_equal(L.theta_indices, [L.theta(b) for b in L.bodies])
+    np.testing.assert_array_equal(L.frame_indices, np.flatnonzero(~L.elastic_mask))
+    with pytest.raises(ValueError, match="read-only"):
+        L.angle_mask[0] = True
+
+
+def test_layout_lookup_names_the_bodies():
+    with pytest.raises(Exception, match="no body 'rodd'"):
+        system().layout.frame("rodd")
+
+
+# -- tolerances -----------------------------------------------------------------------
+def atol_of(s: System) -> np.ndarray:
+    q, v, _, _ = consistent_state(s, 0.0, *s.model.initial_coordinates())  # as simulate
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the old bug: RuntimeWarning divide by zero
+        return ida.tolerances(s, q, v, RTOL, "ggl")
+
+
+def test_consistent_nodal_rod_gets_finite_tolerances_for_every_variable():
+    s = system(coords="Nodal", mass="consistent")
+    atol = atol_of(s)
+    aq = atol[: s.nq]
+    assert np.all(np.isfinite(atol)) and np.all(atol > 0)
+    names = s.layout.coord_names
+    L = sc.ROD_LENGTH  # the largest body: the length scale
+    rot = [i for i, n in enumerate(names) if n.startswith("rod.q[") and n.endswith("r]")]
+    trans = [i for i, n in enumerate(names) if n.startswith("rod.q[") and n[-2] in "xy"]
+    # 4 elements, node 1 pinned (x, y held), node 5 on the slider (y held)
+    assert len(rot) == 5 and len(trans) == 7
+    # the Nodal basis is the identity on the free DOFs: unit nodal vectors
+    np.testing.assert_allclose(aq[trans], RTOL * L * 1e-2, rtol=1e-12)  # [m]
+    np.testing.assert_allclose(aq[rot], RTOL * L * 1e-2 / L, rtol=1e-12)  # a slope [rad]
+    np.testing.assert_allclose(aq[s.layout.angle_mask], RTOL)
+    np.testing.assert_allclose(aq[s.layout.translation_mask], RTOL * L)
+    # GGL: the velocities error-tested with the same times the frequency scale,
+    # the largest initial angular speed: the crank's 2400 rpm [rad/s]
+    w = 2400 * 2 * np.pi / 60
+    np.testing.assert_allclose(atol[s.nq : 2 * s.nq] / aq, w, rtol=1e-12)
+
+
+@pytest.mark.parametrize("coords", ["1N1C", "Nodal", "2N"])
+def test_modal_and_lumped_sets_keep_their_tolerances(coords):
+    """Sets whose coordinates all move nodes: atol = rtol L 1e-2 / max nodal translation."""
+    s = system(coords=coords)
+    aq = atol_of(s)[: s.nq]
+    Psi = s.model.body("rod").modes.Psi
+    trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
+    f = s.layout.elastic_coordinates("rod")
+    np.testing.assert_allclose(aq[f], RTOL * sc.ROD_LENGTH * 1e-2 / trans, rtol=1e-14)
+
+
+def test_consistent_nodal_rod_runs_and_agrees_with_the_lumped_rod():
+    """Half a crank revolution (12.5 ms at 2400 rpm), Nodal coordinates.
+
+    Lumped and consistent mass are two discretizations of one rod and meet
+    as the mesh is refined; the lumped one (massless nodal rotations)
+    converges more slowly. Measured peak mid-span deflection: 4 elements
+    lumped 16.79 mm, consistent 17.68 mm (5.3 % apart); 8 elements lumped
+    17.46 mm, consistent 17.68 mm. The 4-element rods must agree to within the
+    lumped rod's own mesh error (4 -> 8 elements: 3.8 %) plus that much again,
+    bound 8 %; and the consistent 4-element rod must be the closer to the
+    refined lumped one, with its rotations error-tested (finite atol) it
+    holds its constraints to rtol L as the lumped one does.
+    """
+    peaks = {}
+    for mass, elements in (("lumped", 4), ("consistent", 4), ("lumped", 8)):
+        res = sc.run(coords="Nodal", mass=mass, elements=elements, t_end=0.0125, dt_out=1e-4)
+        assert res.success, res.message
+        peaks[mass, elements] = np.abs(sc.probes(res)["mid_y_local"]).max()
+        assert res.drift["position"].max() < 1e-6 * sc.ROD_LENGTH  # measured 1.2e-9 m
+    lumped, consistent, refined = peaks["lumped", 4], peaks["consistent", 4], peaks["lumped", 8]
+    assert lumped > 1e-2  # the rod does bend (16.8 mm)
+    assert consistent == pytest.approx(lumped, rel=0.08)
+    assert abs(consistent - refined) < abs(lumped - refined)
