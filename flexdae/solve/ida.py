@@ -52,13 +52,21 @@ frequency scale (max of 1 rad/s and the initial angular speeds).
 
 Output loop. All output times come back from one ``IDA.solve(t_out, ...)``
 call (scikit-sundae's C loop over IDASolve in normal mode, stopping at
-t_end). The divergence bound is IDA's root function (``_Watch``), evaluated
-once per internal step: a terminal root where a flexible body's largest
-nodal translation reaches ``divergence_bound`` x its length. The progress
-callback is called from it too, with the latest output time passed.
-An exception in a callback (a force law, the progress callback) is kept and
-turned into a NaN residual, so IDA stops with the outputs up to there
-instead of losing them to the exception.
+t_end); no Python runs per output time. The divergence bound and the
+progress callback ride on the residual calls (``_Watch``, ~1.3 per step):
+when a state IDA tries has a flexible body's largest nodal translation
+beyond ``divergence_bound`` x its length, the residual turns NaN, IDA
+fails at its last accepted step t_n, and flexdae restarts IDA there and
+steps output by output, checking the bound at each output as the loop
+before this one did, until the first output past the bound (DIVERGED), or
+t_end if the tried state was a predictor's overshoot. (IDA's root function
+would do the same, but scikit-sundae calls it at every output time too:
+measured ~35 us per output on the 1N1C slider-crank, as much as a Python
+loop of ``IDA.step``.) The progress callback is called with the latest
+output time that an accepted step has passed. An exception in a callback
+(a force law, the progress callback) is kept and turned into a NaN residual
+too, so IDA stops with the outputs up to there instead of losing them to
+the exception.
 """
 
 from __future__ import annotations
@@ -91,7 +99,6 @@ EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
-_IDA_ROOT_RETURN = 2  # IDASolve's flag at a root of the root function (SUNDIALS ida.h)
 
 
 def check_option_names(args: tuple, options: dict) -> None:
@@ -317,7 +324,8 @@ def simulate(
         Stop (status DIVERGED) when a flexible body's largest nodal
         translation exceeds this fraction of its length (default 0.5: far
         past the range of a linear elastic model, and of the von Karman
-        strain). Checked at every internal step.
+        strain). Checked on every state IDA tries, and at the output times
+        once one has exceeded it (module docstring).
     progress : callable(t) or None
         Called as the integration passes output times, with the latest
         output time passed [s] (at most once per internal step).
@@ -331,7 +339,7 @@ def simulate(
     Results
         ``status`` REACHED_T_END, or (``throw=False``) SOLVER_FAILURE,
         DIVERGED or CALLBACK_ERROR with the outputs up to the stop (for
-        DIVERGED, the last time is where the bound was crossed).
+        DIVERGED, up to the first output time past the bound).
 
     Raises
     ------
@@ -389,11 +397,13 @@ def simulate(
         counts["res"] += 1
         if t != counts["t_last"]:
             counts["steps"] += 1
-            if t > counts["t_last"]:  # not a retry after a rejected attempt
+            if t > counts["t_last"]:  # not a retry: the attempt before was accepted
                 counts["h_last"] = t - counts["t_last"]
+                if watch.progress is not None:
+                    watch.passed(counts["t_last"])
             counts["t_last"] = t
-        if watch.error is not None:
-            out.fill(np.nan)  # IDA fails the step: its Newton iteration cannot converge
+        if watch.stop or (watch.armed and watch.beyond(y)):
+            out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
         try:
             residual(t, y, yp, out)
@@ -403,7 +413,7 @@ def simulate(
 
     def jac(t, y, yp, r, cj, JJ):
         counts["jac"] += 1
-        if watch.error is not None:
+        if watch.stop:
             return
         try:
             jac_fn(t, y, yp, r, cj, JJ)
@@ -420,7 +430,7 @@ def simulate(
 
         def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
             counts["jac"] += 1
-            if watch.error is not None:
+            if watch.stop:
                 return
             try:
                 jac_fn(t, y, yp, r, cj, dense)
@@ -433,7 +443,7 @@ def simulate(
         # sksundae warns that its DQ routine yields to jacfn when both a
         # sparsity pattern (for the sparse solver) and jacfn are given: intended.
         warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
-        ida = _make_ida(sun, res, jac, pattern, atol, system, N, opts, watch)
+        ida = _make_ida(sun, res, jac, pattern, atol, system, N, opts)
     # one call before the clock starts: compiles the numba residual on first use
     # (cached on disk afterwards) and raises model errors before any integration
     residual(t0, y0, yp0, np.empty(N))
@@ -446,16 +456,14 @@ OPTIONS = tuple(simulate.__kwdefaults__)  # simulate's keyword-only options, in 
 
 
 class _Watch:
-    """IDA's root function: the divergence bound and the progress callback.
+    """The divergence bound and the progress callback, checked from the residual.
 
-    One root, g = bound - max over flexible bodies of (largest nodal
-    translation / body length), terminal: IDA stops where a body's deflection
-    reaches ``bound`` x its length. g is -1 once a callback has failed
-    (``fail``) or if a deflection is not finite. IDA evaluates it after each
-    step and at each output time, so it is one matrix product: W maps the
-    elastic coordinates of all flexible bodies to their nodal translations
-    divided by the body's length (block diagonal, rows x and y of Psi).
-    scikit-sundae sets ``terminal`` and ``direction`` on it.
+    ``beyond(y)``: whether some flexible body's largest nodal translation
+    exceeds ``bound`` x its length, as one matrix product: W maps the elastic
+    coordinates of all flexible bodies to their nodal translations divided
+    by the body's length (block diagonal, rows x and y of Psi). Once it has
+    been (``tripped``) or a callback has failed (``error``), ``stop`` is set
+    and the residual is NaN.
     """
 
     def __init__(self, system, t_out, bound, progress):
@@ -474,17 +482,23 @@ class _Watch:
         idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
         self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
         self.flex = bool(flex)
+        self.armed = self.flex  # the residual checks the bound (off while stepping by outputs)
         self.t_out, self.bound, self.progress = t_out, bound, progress
         self.k_reported = 0  # index of the last output time passed to progress
         self.error = None  # the first exception raised in a callback
-
-    @property
-    def needed(self) -> bool:
-        return self.flex or self.progress is not None
+        self.tripped = False  # a tried state was beyond the bound
+        self.stop = False  # the residual is NaN from now on
 
     def fail(self, exc: BaseException) -> None:
         if self.error is None:
             self.error = exc
+        self.stop = True
+
+    def beyond(self, y) -> bool:
+        """Whether a deflection in state y exceeds the bound (or is not finite)."""
+        if not np.abs(self.W @ y[self.cols]).max() <= self.bound:
+            self.tripped = self.stop = True
+        return self.tripped
 
     def worst_deflection(self, y) -> tuple[float, float]:
         """The largest nodal translation [m] of the body nearest its bound, and its length."""
@@ -492,24 +506,15 @@ class _Watch:
         k = int(np.argmax([u[a:b].max() for a, b in zip(self.rows[:-1], self.rows[1:])]))
         return float(u[self.rows[k] : self.rows[k + 1]].max() * self.lengths[k]), self.lengths[k]
 
-    def __call__(self, t, y, yp, events):
-        if self.error is not None:
-            events[0] = -1.0
-            return
-        if self.flex:
-            g = self.bound - np.abs(self.W @ y[self.cols]).max()
-            events[0] = g if g == g else -1.0  # NaN: stop
-        else:
-            events[0] = 1.0
-        if self.progress is not None:
-            k = int(np.searchsorted(self.t_out, t, side="right")) - 1
-            if k > self.k_reported:
-                self.k_reported = k
-                try:
-                    self.progress(float(self.t_out[k]))
-                except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
-                    self.fail(exc)
-                    events[0] = -1.0
+    def passed(self, t) -> None:
+        """Call progress with the latest output time <= t, if it is a new one."""
+        k = int(np.searchsorted(self.t_out, t, side="right")) - 1
+        if k > self.k_reported:
+            self.k_reported = k
+            try:
+                self.progress(float(self.t_out[k]))
+            except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
+                self.fail(exc)
 
 
 @dataclass(frozen=True)
@@ -529,8 +534,7 @@ class _Run:
     watch: _Watch
 
 
-def _make_ida(sun, res, jac, pattern, atol, system, N, opts, watch):
-    events = {"eventsfn": watch, "num_events": 1} if watch.needed else {}
+def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
     return sun.ida.IDA(
         res,
         jacfn=jac if opts["jacobian"] == "analytic" else None,
@@ -543,7 +547,6 @@ def _make_ida(sun, res, jac, pattern, atol, system, N, opts, watch):
         max_step=opts["max_step"],
         max_order=opts["max_order"],
         algebraic_idx=list(range(2 * system.nq, N)),
-        **events,
     )
 
 
@@ -582,29 +585,43 @@ def _solve(ida, t_out, y0, yp0) -> _Solution:
     )
 
 
-def _past_the_bound(ida, sol: _Solution, t_out) -> _Solution:
-    """After the divergence root: replace its row by the next output time.
+def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, bool]:
+    """After the bound tripped in the residual: IDA restarted at its last step, output by output.
 
-    The results of a diverged run then end, as the output grid, at the first
-    output time past the bound (IDA restarted at the root: init_step, one
-    step in normal mode). Where that fails, the row at the root is kept.
+    ``sol``'s last row is IDA's state at its last accepted step t_n (where
+    it failed). From there, one ``IDA.step`` per output time with the bound
+    checked at each output, until the first output past it (returns True),
+    a failure, or t_end (the tried state was an overshoot: returns False).
     """
-    k = int(np.searchsorted(t_out, sol.t[-1], side="left"))
-    if k >= t_out.size:
-        return sol
+    n = int(np.searchsorted(t_out, sol.t[-1], side="right"))  # outputs <= t_n are in sol
+    if n >= t_out.size:
+        return sol, False
+    t, y, yp = [sol.t[:n]], [sol.y[:n]], [sol.yp[:n]]
+    watch.armed, watch.tripped, watch.stop = False, False, False
     ida.init_step(float(sol.t[-1]), sol.y[-1], sol.yp[-1])
-    r = ida.step(float(t_out[k]), "normal", None)
-    if not r.success or r.t != t_out[k]:
-        return sol
-    return _Solution(
-        np.append(sol.t[:-1], r.t),
-        np.vstack([sol.y[:-1], r.y]),
-        np.vstack([sol.yp[:-1], r.yp]),
-        sol.status,
-        sol.success,
-        sol.message,
-        r.njev,
+    r, diverged = sol, False
+    for k in range(n, t_out.size):
+        r = ida.step(float(t_out[k]), "normal", None)
+        if not r.success or watch.stop:
+            break
+        t.append([r.t]), y.append(r.y[None]), yp.append(r.yp[None])
+        if not np.abs(watch.W @ r.y[watch.cols]).max() <= watch.bound:
+            diverged = True
+            break
+        if watch.progress is not None:
+            watch.passed(r.t)
+    if not r.success or watch.stop:  # the failure row, as IDA.solve gives it
+        t.append([r.t]), y.append(r.y[None]), yp.append(r.yp[None])
+    out = _Solution(
+        np.concatenate(t),
+        np.vstack(y),
+        np.vstack(yp),
+        r.status,
+        bool(r.success),
+        r.message,
+        int(r.njev),
     )
+    return out, diverged
 
 
 _HINTS = {
@@ -625,12 +642,15 @@ def _integrate(ida, run: _Run) -> Results:
 
     wall0 = time.perf_counter()
     sol = _solve(ida, t_out, y0, run.yp0)
-    if sol.status == _IDA_ROOT_RETURN and watch.error is None:
-        sol = _past_the_bound(ida, sol, t_out)
+    diverged = False
+    if watch.tripped and watch.error is None:
+        sol, diverged = _by_outputs(ida, sol, t_out, watch)
+    if watch.progress is not None and watch.error is None and sol.success:
+        watch.passed(sol.t[-1])  # the end: the last step's outputs
     wall = time.perf_counter() - wall0
 
     # sol holds t_out[0..k] and, if IDA stopped early, one more row at the
-    # time it reached (a root: where the bound was crossed; a failure: its t_n)
+    # time it reached (its last step t_n)
     n_out = min(int(np.searchsorted(t_out, sol.t[-1], side="right")), T)
     while n_out > 0 and sol.t[n_out - 1] != t_out[n_out - 1]:
         n_out -= 1  # the extra row fell on no output time
@@ -640,10 +660,8 @@ def _integrate(ida, run: _Run) -> Results:
         exc = watch.error
         status, why = Status.CALLBACK_ERROR, f"{type(exc).__name__}: {exc}"
         t_fail = float(t_out[n_out - 1])
-    elif sol.status == _IDA_ROOT_RETURN:
-        # the terminal root of _Watch, then on to the next output (_past_the_bound)
+    elif diverged:  # the last row: the first output past the bound
         status = Status.DIVERGED
-        keep = sol.t.size
         t_fail = float(sol.t[-1])
         defl, Lb = watch.worst_deflection(sol.y[-1])
         why = f"elastic deflection {defl:.3e} m exceeds {watch.bound:g} x body length {Lb:g} m"
