@@ -1,7 +1,7 @@
 """flexdae's one set of equations against an independent body-by-body oracle.
 
 ``flexdae.dae.equations`` is the single source of the residual, Jacobian and
-post-processed quantities; the ``"numpy"`` backend runs it as it is and the
+post-processed quantities; the ``"python"`` backend runs its loops as they are and the
 ``"numba"`` backend runs the same source compiled (``flexdae.dae.compiled``).
 ``tests/oracle.py`` evaluates the same physics body by body, joint by joint,
 from the model's resolved data, sharing no arithmetic with the library (the
@@ -88,7 +88,7 @@ def evaluate_oracle(model, formulation, t, y, yp, cj):
 def test_backends_agree_at_random_states(name, formulation):
     model = MODELS[name]
     system = System(model)
-    backends = ["numpy"] + (["numba"] if compiled.AVAILABLE else [])
+    backends = ["python"] + (["numba"] if compiled.AVAILABLE else [])
     tol_jac = 1e-8 if name == "forces" else TOL  # the oracle's spring Jacobian: differences
     for seed in (1, 2):
         y, yp, cj = random_state(model, system, formulation, seed)
@@ -124,7 +124,7 @@ def test_batched_quantities_agree_with_the_oracle(name):
         "strain": np.array([oracle.energy(Q[k], V[k])["strain"] for k in range(T)]),
         "potential": np.array([oracle.energy(Q[k], V[k])["potential"] for k in range(T)]),
     }
-    for backend in ["numpy"] + (["numba"] if compiled.AVAILABLE else []):
+    for backend in ["python"] + (["numba"] if compiled.AVAILABLE else []):
         got = system._batch(t, Q, V, backend)
         for key, value in zip(expected, got):
             scale = max(np.abs(expected[key]).max(), 1e-300)
@@ -136,7 +136,7 @@ def test_numba_is_used_when_installed():
     functions as the plain module's (one source), compiled."""
     system = System(MODELS["1N1C"])
     system.residual_function("ggl", "auto")
-    assert system.backend_used["ggl"] == ("numba" if compiled.AVAILABLE else "numpy")
+    assert system.backend_used["ggl"] == ("numba" if compiled.AVAILABLE else "python")
     if compiled.AVAILABLE:
         import numba.core.registry
 
@@ -161,7 +161,7 @@ def test_whole_runs_agree_between_backends(formulation):
     oddity of that start at tight tolerances (the residual-constraint mode's
     velocity; not resolved), which made this test slow."""
     runs = {}
-    backends = ["numpy"] + (["numba"] if compiled.AVAILABLE else [])
+    backends = ["python"] + (["numba"] if compiled.AVAILABLE else [])
     for b in backends:
         r = fd.simulate(
             slider_crank.build(coords="1N1C"),
@@ -174,7 +174,7 @@ def test_whole_runs_agree_between_backends(formulation):
         )
         assert r.stats["backend"] == b
         runs[b] = slider_crank.probes(r)
-    ref = runs["numpy"]
+    ref = runs["python"]
     # rtol 1e-8: the runs differ by their step sequences only. Measured: GGL
     # ~1e-8 of the peak, index 3 1.5e-5 (its velocities are outside IDA's
     # error test, solve.py): bounds 1e-6 and 1e-4, far below physical effects

@@ -122,6 +122,35 @@ class Assembled:
     F_const: np.ndarray
     point_names: tuple
 
+    def inputs_at(self):
+        """A fast ``fn(t) -> (f, df, Fg, Fb)`` for one time (each (1, n)): the IDA
+        callbacks' inputs, in preallocated arrays (overwritten by the next call)."""
+        f = np.zeros((1, self.nc))
+        df = np.zeros((1, self.nc))
+        Fg = self.F_const[None, :].copy()
+        Fb = np.zeros((1, self.npt), dtype=complex)
+        motions = [(rows.start, rows.stop, mo.f, mo.df) for rows, mo in self.motions]
+        loads = [(k, fn, body_frame) for k, fn, body_frame in self.loads]
+        const = self.F_const
+
+        def at(t):
+            for a, b, fn, dfn in motions:
+                f[0, a:b] = fn(t)
+                df[0, a:b] = dfn(t)
+            if loads:
+                Fg[0] = const
+                Fb[0] = 0.0
+                for k, fn, body_frame in loads:
+                    F = fn(t)
+                    Fc = complex(F[0], F[1])
+                    if body_frame:
+                        Fb[0, k] += Fc
+                    else:
+                        Fg[0, k] += Fc
+            return f, df, Fg, Fb
+
+        return at
+
     def inputs(self, t: np.ndarray):
         """f, f', f'' (T, nc) and the global and body-frame point forces Fg, Fb (T, npt)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -238,7 +267,11 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.P_S0] = _cplx([p[1] for p in pts])
     F[eq.P_EOFF] = _ints(np.concatenate([[0], np.cumsum([p[2].size for p in pts])])[:-1])
     F[eq.P_E] = _cplx(np.concatenate([np.zeros(0, complex)] + [p[2] for p in pts]))
-    F[eq.L_R], F[eq.L_C], F[eq.L_V] = _ints(Lr), _ints(Lc), _reals(Lv)
+    nprim = 2 * npt + len(coords)
+    L = np.zeros((layout.nc, nprim))
+    for r, col, val in zip(Lr, Lc, Lv):
+        L[r, col] += val
+    F[eq.L_D] = _reals(L)
     F[eq.C_C] = _reals(c)
     F[eq.CRD] = _ints(coords)
     F[eq.S_PA] = _ints([s[0] for s in springs])

@@ -34,8 +34,9 @@ def _build():
     sys.modules[_NAME] = mod
     source = Path(equations.__file__).read_text()
     exec(compile(source, equations.__file__, "exec"), mod.__dict__)  # noqa: S102
-    for name in equations.FUNCTIONS:
-        setattr(mod, name, numba.njit(cache=True, nogil=True)(getattr(mod, name)))
+    for name, fn in list(mod.__dict__.items()):
+        if isinstance(fn, types.FunctionType) and fn.__code__.co_filename == equations.__file__:
+            setattr(mod, name, numba.njit(cache=True, nogil=True)(fn))
     return mod
 
 

@@ -1,10 +1,12 @@
 """The equations of motion, written once: every term of the residual, of its
 Jacobian and of the post-processed quantities, for a batch of T states.
 
-This module is the single source of flexdae's dynamics. Its functions are
-plain numpy on arrays and run as they are (the ``"numpy"`` backend);
-``flexdae.dae.compiled`` executes this same file a second time into a module
-whose functions numba compiles (the ``"numba"`` backend). Nothing else in
+This module is the single source of flexdae's dynamics, written as plain
+loops over states, bodies, coordinates and points (the ``@njit``-optional
+pattern): ``flexdae.dae.compiled`` executes this same file a second time into
+a module whose functions numba compiles (the ``"numba"`` backend, a few
+microseconds per residual); without numba the loops run as they are (the
+``"python"`` backend: the same numbers, ~100 times slower). Nothing else in
 flexdae evaluates the equations; ``tests/oracle.py`` keeps an independent
 body-by-body version as a test oracle.
 
@@ -52,7 +54,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# -- field numbers of the packed arrays (flexdae.dae.arrays.FIELDS, same order) ----
+# -- field numbers of the packed arrays (flexdae.dae.arrays packs them) ---------------
 HEAD = 0  # ints: nq, nc, nb, npt, ncrd, nspring, ntorsion, nvk
 B_QS = 1  # ints (nb): first coordinate of each body in q
 B_M = 2  # ints (nb): elastic coordinates per body
@@ -64,40 +66,38 @@ B_C0 = 7  # complex (nb) [kg m]
 F_C = 8  # complex (m_tot) [kg m]
 F_CSQ = 9  # reals (m_tot)
 F_B0 = 10  # reals (m_tot)
-M_G = 11  # reals (sum m^2), row-major per body
-M_MFF = 12
-M_K = 13
-M_D = 14
+M_G = 11  # reals (sum m^2): G of each body, row-major
+M_MFF = 12  # reals (sum m^2): M_ff
+M_K = 13  # reals (sum m^2): K
+M_D = 14  # reals (sum m^2): D
 P_B = 15  # ints (npt): body of each point
 P_S0 = 16  # complex (npt) [m]
 P_EOFF = 17  # ints (npt): offset of the point's E row in P_E
 P_E = 18  # complex (sum of the points' bodies' m)
-L_R = 19  # ints (nnz): rows of L
-L_C = 20  # ints (nnz): primitive columns of L (2k, 2k+1: x, y of point k; 2 npt + j: coordinate j)
-L_V = 21  # reals (nnz)
-C_C = 22  # reals (nc): the constants c
-CRD = 23  # ints (ncrd): q index of each coordinate primitive
-S_PA = 24  # ints (nspring): point a of each spring
-S_PB = 25  # ints (nspring): point b, or -1 for the ground
-S_G = 26  # complex (nspring): ground point [m]
-S_K = 27  # reals (nspring) [N/m]
-S_C = 28  # reals (nspring) [N s/m]
-S_L0 = 29  # reals (nspring) [m]
-T_A = 30  # ints (ntorsion): q index of theta_a
-T_B = 31  # ints (ntorsion): q index of theta_b, or -1 for the ground
-T_K = 32  # reals (ntorsion) [N m/rad]
-T_C = 33  # reals (ntorsion) [N m s/rad]
-T_A0 = 34  # reals (ntorsion) [rad]
-V_BODY = 35  # ints (nvk): body of each von Karman energy
-V_NE = 36  # ints (nvk): elements
-V_POINTWISE = 37  # ints (nvk): 1 membrane strain point by point, 0 its element mean
-V_POFF = 38  # ints (nvk): offset of Psi (ndof x m, row-major) in V_PSI
-V_EALE = 39  # reals (nvk): EA times the element length [N m]
-V_BU = 40  # reals (nvk * ng * 6): u' per unit element DOF at the Gauss points [1/m]
-V_BV = 41  # reals (nvk * ng * 6): v' per unit element DOF [-, 1/m]
-V_GW = 42  # reals (ng): Gauss weights on [0, 1]
-V_PSI = 43  # reals: the bodies' bases
-N_FIELDS = 44
+L_D = 19  # reals (nc x nprim): L; columns 2k, 2k+1: x, y of point k; 2 npt + j: coordinate j
+C_C = 20  # reals (nc): the constants c
+CRD = 21  # ints (ncrd): q index of each coordinate primitive
+S_PA = 22  # ints (nspring): point a of each spring
+S_PB = 23  # ints (nspring): point b, or -1 for the ground
+S_G = 24  # complex (nspring): ground point [m]
+S_K = 25  # reals (nspring) [N/m]
+S_C = 26  # reals (nspring) [N s/m]
+S_L0 = 27  # reals (nspring) [m]
+T_A = 28  # ints (ntorsion): q index of theta_a
+T_B = 29  # ints (ntorsion): q index of theta_b, or -1 for the ground
+T_K = 30  # reals (ntorsion) [N m/rad]
+T_C = 31  # reals (ntorsion) [N m s/rad]
+T_A0 = 32  # reals (ntorsion) [rad]
+V_BODY = 33  # ints (nvk): body of each von Karman energy
+V_NE = 34  # ints (nvk): elements
+V_POINTWISE = 35  # ints (nvk): 1 membrane strain point by point, 0 its element mean
+V_POFF = 36  # ints (nvk): offset of Psi (ndof x m, row-major) in V_PSI
+V_EALE = 37  # reals (nvk): EA times the element length [N m]
+V_BU = 38  # reals (nvk * ng * 6): u' per unit element DOF at the Gauss points [1/m]
+V_BV = 39  # reals (nvk * ng * 6): v' per unit element DOF [-, 1/m]
+V_GW = 40  # reals (ng): Gauss weights on [0, 1]
+V_PSI = 41  # reals: the bodies' bases
+N_FIELDS = 42
 
 
 # -- packed-array access ------------------------------------------------------------
@@ -130,368 +130,351 @@ def body_matrix(I, R, field, b):
     return rvec(I, R, field)[o : o + m * m].reshape((m, m))
 
 
-def _cols(X, s, m):
-    """X[:, s:s + m] as a C-contiguous array (numba's dot wants contiguous operands)."""
-    return np.ascontiguousarray(X[:, s : s + m])
-
-
-# -- kinematics -----------------------------------------------------------------------
-def frames(I, Q):
-    """e = exp(i theta) of every body frame, (T, nb) complex."""
-    qs = ivec(I, B_QS)
-    e = np.empty((Q.shape[0], qs.size), dtype=np.complex128)
-    for b in range(qs.size):
-        e[:, b] = np.exp(1j * Q[:, qs[b] + 2])
-    return e
-
-
 def point_E(I, Z, k):
     """E_k as a complex row over its body's elastic coordinates, (m,)."""
-    b = ivec(I, P_B)[k]
-    m = ivec(I, B_M)[b]
+    m = ivec(I, B_M)[ivec(I, P_B)[k]]
     o = ivec(I, P_EOFF)[k]
     return zvec(I, Z, P_E)[o : o + m]
 
 
-def points(I, Z, Q, V, e):
-    """Every point: r (global position), sp = A s (rotated body-frame position),
-    ev = E v_f (body-frame elastic velocity); each (T, npt) complex."""
+def matvec(A, x):
+    """A x for a small dense A (m, m) and x (m,), as a loop."""
+    m = x.size
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(m):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+# -- kinematics of one state ----------------------------------------------------------
+def frames(I, q):
+    """e = exp(i theta) of every body frame, (nb,) complex."""
+    qs = ivec(I, B_QS)
+    e = np.empty(qs.size, dtype=np.complex128)
+    for b in range(qs.size):
+        th = q[qs[b] + 2]
+        e[b] = np.cos(th) + 1j * np.sin(th)
+    return e
+
+
+def points(I, Z, q, v, e):
+    """Every point's r (global position), sp = A s (rotated body-frame position),
+    ev = E v_f (body-frame elastic velocity) and rv = r' (global velocity), (npt,) complex."""
     pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
     s0 = zvec(I, Z, P_S0)
-    T, npt = Q.shape[0], pb.size
-    r = np.empty((T, npt), dtype=np.complex128)
-    sp = np.empty((T, npt), dtype=np.complex128)
-    ev = np.zeros((T, npt), dtype=np.complex128)
+    npt = pb.size
+    r = np.empty(npt, dtype=np.complex128)
+    sp = np.empty(npt, dtype=np.complex128)
+    ev = np.empty(npt, dtype=np.complex128)
+    rv = np.empty(npt, dtype=np.complex128)
     for k in range(npt):
         b = pb[k]
         s, m = qs[b], ms[b]
-        loc = np.full(T, s0[k], dtype=np.complex128)
-        if m:
-            E = point_E(I, Z, k)
-            loc = loc + (Q[:, s + 3 : s + 3 + m] * E).sum(axis=1)
-            ev[:, k] = (V[:, s + 3 : s + 3 + m] * E).sum(axis=1)
-        sp[:, k] = e[:, b] * loc
-        r[:, k] = Q[:, s] + 1j * Q[:, s + 1] + sp[:, k]
-    return r, sp, ev
+        E = point_E(I, Z, k)
+        loc = s0[k]
+        vel = 0j
+        for j in range(m):
+            loc += E[j] * q[s + 3 + j]
+            vel += E[j] * v[s + 3 + j]
+        sp[k] = e[b] * loc
+        ev[k] = vel
+        r[k] = q[s] + 1j * q[s + 1] + sp[k]
+        rv[k] = v[s] + 1j * v[s + 1] + 1j * v[s + 2] * sp[k] + e[b] * vel
+    return r, sp, ev, rv
 
 
-def point_jacobians(I, Z, nq, e, sp):
-    """dr_k/dq as complex rows, (T, npt, nq): 1, i, i A s, A E in the body's columns."""
+def add_generalized(g, I, Z, e, sp, W):
+    """g += J_p^T W: the generalized force (nq,) of point forces W (npt,) complex
+    (dr/dR = 1, i; dr/dtheta = i A s; dr/dq_f = A E)."""
     pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
-    T, npt = sp.shape
-    J = np.zeros((T, npt, nq), dtype=np.complex128)
-    for k in range(npt):
-        b = pb[k]
-        s, m = qs[b], ms[b]
-        J[:, k, s] = 1.0
-        J[:, k, s + 1] = 1j
-        J[:, k, s + 2] = 1j * sp[:, k]
-        if m:
-            E = point_E(I, Z, k)
-            for j in range(m):
-                J[:, k, s + 3 + j] = e[:, b] * E[j]
-    return J
-
-
-def point_quad(I, V, e, sp, ev):
-    """The velocity part of each point's acceleration, r'' = J_p q'' + quad:
-    -w^2 A s + 2 w B E v_f, (T, npt) complex."""
-    pb, qs = ivec(I, P_B), ivec(I, B_QS)
-    out = np.empty(sp.shape, dtype=np.complex128)
     for k in range(pb.size):
         b = pb[k]
-        w = V[:, qs[b] + 2]
-        out[:, k] = -(w * w) * sp[:, k] + 2j * w * e[:, b] * ev[:, k]
-    return out
-
-
-def point_velocities(I, V, e, sp, ev):
-    """r'_k = J_p v, (T, npt) complex."""
-    pb, qs = ivec(I, P_B), ivec(I, B_QS)
-    out = np.empty(sp.shape, dtype=np.complex128)
-    for k in range(pb.size):
-        b = pb[k]
-        s = qs[b]
-        out[:, k] = V[:, s] + 1j * V[:, s + 1] + 1j * V[:, s + 2] * sp[:, k] + e[:, b] * ev[:, k]
-    return out
-
-
-def point_djv(I, Z, nq, V, e, sp, ev):
-    """d(J_k v)/dq, (T, npt, nq) complex: theta column -w A s + B E v_f, elastic i w A E."""
-    pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
-    T, npt = sp.shape
-    D = np.zeros((T, npt, nq), dtype=np.complex128)
-    for k in range(npt):
-        b = pb[k]
         s, m = qs[b], ms[b]
-        w = V[:, s + 2]
-        D[:, k, s + 2] = -w * sp[:, k] + 1j * e[:, b] * ev[:, k]
+        Wk = W[k]
+        g[s] += Wk.real
+        g[s + 1] += Wk.imag
+        g[s + 2] += (np.conj(1j * sp[k]) * Wk).real
         if m:
             E = point_E(I, Z, k)
+            h = np.conj(e[b]) * Wk
             for j in range(m):
-                D[:, k, s + 3 + j] = 1j * w * e[:, b] * E[j]
-    return D
-
-
-def generalized(Jp, W):
-    """J_p^T W: the generalized force of point forces W (T, npt) complex, (T, nq)."""
-    T, npt, nq = Jp.shape
-    g = np.zeros((T, nq))
-    for k in range(npt):
-        g += (np.conj(Jp[:, k, :]) * W[:, k : k + 1]).real
-    return g
+                g[s + 3 + j] += (np.conj(E[j]) * h).real
 
 
 def add_point_hessian(H, I, Z, e, sp, W):
-    """H += d(J_p^T W)/dq for fixed point forces W (T, npt): theta-theta -A s . W,
+    """H += d(J_p^T W)/dq for fixed point forces W (npt,): theta-theta -A s . W,
     theta-elastic and elastic-theta B E . W (symmetric)."""
     pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
     for k in range(pb.size):
         b = pb[k]
         s, m = qs[b], ms[b]
-        Wk = W[:, k]
-        H[:, s + 2, s + 2] -= (np.conj(sp[:, k]) * Wk).real
+        H[s + 2, s + 2] -= (np.conj(sp[k]) * W[k]).real
         if m:
             E = point_E(I, Z, k)
-            g = -1j * np.conj(e[:, b]) * Wk  # B^T W
+            g = -1j * np.conj(e[b]) * W[k]  # B^T W
             for j in range(m):
                 x = (g * np.conj(E[j])).real
-                H[:, s + 2, s + 3 + j] += x
-                H[:, s + 3 + j, s + 2] += x
+                H[s + 2, s + 3 + j] += x
+                H[s + 3 + j, s + 2] += x
 
 
-# -- primitives and constraints ------------------------------------------------------
-def primitives(I, Q, r):
-    """p = [x_1, y_1, ..., x_npt, y_npt, coordinates], (T, 2 npt + ncrd)."""
+def point_jacobian_row(I, Z, nq, e, sp, k):
+    """dr_k/dq, (nq,) complex."""
+    b = ivec(I, P_B)[k]
+    s, m = ivec(I, B_QS)[b], ivec(I, B_M)[b]
+    J = np.zeros(nq, dtype=np.complex128)
+    J[s] = 1.0
+    J[s + 1] = 1j
+    J[s + 2] = 1j * sp[k]
+    E = point_E(I, Z, k)
+    for j in range(m):
+        J[s + 3 + j] = e[b] * E[j]
+    return J
+
+
+def point_djv_row(I, Z, nq, v, e, sp, ev, k):
+    """d(J_k v)/dq, (nq,) complex: theta -w A s + B E v_f, elastic i w A E."""
+    b = ivec(I, P_B)[k]
+    s, m = ivec(I, B_QS)[b], ivec(I, B_M)[b]
+    w = v[s + 2]
+    D = np.zeros(nq, dtype=np.complex128)
+    D[s + 2] = -w * sp[k] + 1j * e[b] * ev[k]
+    E = point_E(I, Z, k)
+    for j in range(m):
+        D[s + 3 + j] = 1j * w * e[b] * E[j]
+    return D
+
+
+# -- constraints: Phi = L p - c - f(t) --------------------------------------------------
+def L_matrix(I, R):
+    nc, npt, ncrd = sizes(I)[1], sizes(I)[3], sizes(I)[4]
+    return rvec(I, R, L_D).reshape((nc, 2 * npt + ncrd))
+
+
+def primitives(I, q, r):
+    """p = [x_1, y_1, ..., x_npt, y_npt, coordinates] (q: coordinates or their rates)."""
     crd = ivec(I, CRD)
-    T, npt = r.shape
-    p = np.empty((T, 2 * npt + crd.size))
+    npt = r.size
+    p = np.empty(2 * npt + crd.size)
     for k in range(npt):
-        p[:, 2 * k] = r[:, k].real
-        p[:, 2 * k + 1] = r[:, k].imag
+        p[2 * k] = r[k].real
+        p[2 * k + 1] = r[k].imag
     for j in range(crd.size):
-        p[:, 2 * npt + j] = Q[:, crd[j]]
+        p[2 * npt + j] = q[crd[j]]
     return p
 
 
-def primitive_rates(I, V, rv):
-    """p' from the point velocities rv (T, npt) and the coordinate rates."""
-    return primitives(I, V, rv)
-
-
-def primitive_jacobian(I, nq, Jp):
-    """dp/dq, (T, 2 npt + ncrd, nq) real."""
+def constraint_jacobian(I, R, Z, nq, e, sp):
+    """Phi_q = L J_p, (nc, nq)."""
+    nc, npt, ncrd = sizes(I)[1], sizes(I)[3], sizes(I)[4]
+    L = L_matrix(I, R)
     crd = ivec(I, CRD)
-    T, npt = Jp.shape[0], Jp.shape[1]
-    Jq = np.zeros((T, 2 * npt + crd.size, nq))
+    P = np.zeros((nc, nq))
     for k in range(npt):
-        Jq[:, 2 * k, :] = Jp[:, k, :].real
-        Jq[:, 2 * k + 1, :] = Jp[:, k, :].imag
-    for j in range(crd.size):
-        Jq[:, 2 * npt + j, crd[j]] = 1.0
-    return Jq
+        J = point_jacobian_row(I, Z, nq, e, sp, k)
+        for i in range(nc):
+            lx, ly = L[i, 2 * k], L[i, 2 * k + 1]
+            if lx != 0 or ly != 0:
+                for c in range(nq):
+                    P[i, c] += lx * J[c].real + ly * J[c].imag
+    for j in range(ncrd):
+        for i in range(nc):
+            P[i, crd[j]] += L[i, 2 * npt + j]
+    return P
 
 
-def L_times(I, R, nc, p):
-    """L p, (T, nc), for primitives p (T, nprim)."""
-    Lr, Lc, Lv = ivec(I, L_R), ivec(I, L_C), rvec(I, R, L_V)
-    out = np.zeros((p.shape[0], nc))
-    for i in range(Lr.size):
-        out[:, Lr[i]] += Lv[i] * p[:, Lc[i]]
-    return out
-
-
-def L_times_matrix(I, R, nc, Jq):
-    """L J, (T, nc, nq), for primitive Jacobians J (T, nprim, nq)."""
-    Lr, Lc, Lv = ivec(I, L_R), ivec(I, L_C), rvec(I, R, L_V)
-    out = np.zeros((Jq.shape[0], nc, Jq.shape[2]))
-    for i in range(Lr.size):
-        out[:, Lr[i], :] += Lv[i] * Jq[:, Lc[i], :]
-    return out
-
-
-def L_transpose_times(I, R, npt, ncrd, lam):
-    """L^T lam split into point forces (T, npt) complex and coordinate forces (T, ncrd)."""
-    Lr, Lc, Lv = ivec(I, L_R), ivec(I, L_C), rvec(I, R, L_V)
-    T = lam.shape[0]
-    w = np.zeros((T, 2 * npt + ncrd))
-    for i in range(Lr.size):
-        w[:, Lc[i]] += Lv[i] * lam[:, Lr[i]]
-    W = np.empty((T, npt), dtype=np.complex128)
+def constraint_djv(I, R, Z, nq, v, e, sp, ev):
+    """d(Phi_q v)/dq = L d(J_p v)/dq, (nc, nq) (the coordinates' rates do not depend on q)."""
+    nc, npt = sizes(I)[1], sizes(I)[3]
+    L = L_matrix(I, R)
+    P = np.zeros((nc, nq))
     for k in range(npt):
-        W[:, k] = w[:, 2 * k] + 1j * w[:, 2 * k + 1]
-    return W, w[:, 2 * npt :]
+        D = point_djv_row(I, Z, nq, v, e, sp, ev, k)
+        for i in range(nc):
+            lx, ly = L[i, 2 * k], L[i, 2 * k + 1]
+            if lx != 0 or ly != 0:
+                for c in range(nq):
+                    P[i, c] += lx * D[c].real + ly * D[c].imag
+    return P
 
 
-def add_coordinate_forces(g, I, wc):
-    """g[:, crd_j] += wc[:, j]: the generalized force of coordinate weights."""
+def split_weights(I, R, lam):
+    """L^T lam as point forces (npt,) complex and coordinate forces (ncrd,)."""
+    npt = sizes(I)[3]
+    w = L_matrix(I, R).T @ np.ascontiguousarray(lam)
+    W = np.empty(npt, dtype=np.complex128)
+    for k in range(npt):
+        W[k] = w[2 * k] + 1j * w[2 * k + 1]
+    return W, w[2 * npt :]
+
+
+def add_constraint_forces(g, I, R, Z, e, sp, lam):
+    """g += Phi_q^T lam."""
+    W, wc = split_weights(I, R, lam)
+    add_generalized(g, I, Z, e, sp, W)
     crd = ivec(I, CRD)
     for j in range(crd.size):
-        g[:, crd[j]] += wc[:, j]
+        g[crd[j]] += wc[j]
 
 
 # -- bodies -------------------------------------------------------------------------
-def body_mass(I, R, Z, Q, e):
-    """M(q), (T, nq, nq), block diagonal by body."""
+def body_mass(I, R, Z, q):
+    """M(q), (nq, nq), block diagonal by body."""
     nq = sizes(I)[0]
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     mass, J0, c0 = rvec(I, R, B_MASS), rvec(I, R, B_J0), zvec(I, Z, B_C0)
     Call, csq_all, b0_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ), rvec(I, R, F_B0)
-    T = Q.shape[0]
-    M = np.zeros((T, nq, nq))
+    M = np.zeros((nq, nq))
     for b in range(qs.size):
         s, m, f0 = qs[b], ms[b], foff[b]
-        eb = e[:, b]
-        M[:, s, s] = mass[b]
-        M[:, s + 1, s + 1] = mass[b]
-        sbar = np.full(T, c0[b], dtype=np.complex128)
-        Mtt = np.full(T, J0[b])
-        if m:
-            C, c_sq, b0 = Call[f0 : f0 + m], csq_all[f0 : f0 + m], b0_all[f0 : f0 + m]
-            qf = _cols(Q, s + 3, m)
-            Mff = body_matrix(I, R, M_MFF, b)
-            G = body_matrix(I, R, M_G, b)
-            sbar = sbar + (qf * C).sum(axis=1)
-            Mq = qf @ Mff
-            Mtt = Mtt + ((2 * c_sq + Mq) * qf).sum(axis=1)
-            btf = b0 + qf @ G.T
-            for j in range(m):
-                AC = eb * C[j]
-                M[:, s, s + 3 + j] = AC.real
-                M[:, s + 1, s + 3 + j] = AC.imag
-                M[:, s + 3 + j, s] = AC.real
-                M[:, s + 3 + j, s + 1] = AC.imag
-                M[:, s + 2, s + 3 + j] = btf[:, j]
-                M[:, s + 3 + j, s + 2] = btf[:, j]
-                for i in range(m):
-                    M[:, s + 3 + i, s + 3 + j] = Mff[i, j]
+        th = q[s + 2]
+        eb = np.cos(th) + 1j * np.sin(th)
+        Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
+        qf = q[s + 3 : s + 3 + m]
+        sbar = c0[b]
+        Mtt = J0[b]
+        for j in range(m):
+            sbar += Call[f0 + j] * qf[j]
+        Mq = matvec(Mff, qf)
+        Gq = matvec(G, qf)
+        for j in range(m):
+            Mtt += (2 * csq_all[f0 + j] + Mq[j]) * qf[j]
+            AC = eb * Call[f0 + j]
+            btf = b0_all[f0 + j] + Gq[j]
+            M[s, s + 3 + j] = M[s + 3 + j, s] = AC.real
+            M[s + 1, s + 3 + j] = M[s + 3 + j, s + 1] = AC.imag
+            M[s + 2, s + 3 + j] = M[s + 3 + j, s + 2] = btf
+            for i in range(m):
+                M[s + 3 + i, s + 3 + j] = Mff[i, j]
         Bs = 1j * eb * sbar
-        M[:, s, s + 2] = Bs.real
-        M[:, s + 1, s + 2] = Bs.imag
-        M[:, s + 2, s] = Bs.real
-        M[:, s + 2, s + 1] = Bs.imag
-        M[:, s + 2, s + 2] = Mtt
+        M[s, s] = M[s + 1, s + 1] = mass[b]
+        M[s, s + 2] = M[s + 2, s] = Bs.real
+        M[s + 1, s + 2] = M[s + 2, s + 1] = Bs.imag
+        M[s + 2, s + 2] = Mtt
     return M
 
 
-def body_forces(I, R, Z, Q, V, e):
-    """Q_v + Q_e of every body: quadratic velocity, elastic and damping forces, (T, nq)."""
-    nq, nvk = sizes(I)[0], sizes(I)[7]
+def body_forces(I, R, Z, q, v):
+    """Q_v + Q_e of every body: quadratic velocity, elastic and damping forces, (nq,)."""
+    nq = sizes(I)[0]
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     c0 = zvec(I, Z, B_C0)
     Call, csq_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ)
-    T = Q.shape[0]
-    F = np.zeros((T, nq))
+    F = np.zeros(nq)
     for b in range(qs.size):
         s, m, f0 = qs[b], ms[b], foff[b]
-        eb = e[:, b]
-        w = V[:, s + 2]
-        sbar = np.full(T, c0[b], dtype=np.complex128)
-        Cv = np.zeros(T, dtype=np.complex128)
-        if m:
-            C, c_sq = Call[f0 : f0 + m], csq_all[f0 : f0 + m]
-            qf, vf = _cols(Q, s + 3, m), _cols(V, s + 3, m)
-            sbar = sbar + (qf * C).sum(axis=1)
-            Cv = (vf * C).sum(axis=1)
-            csq = c_sq + qf @ body_matrix(I, R, M_MFF, b)
-            Qf = (
-                (w * w)[:, None] * csq
-                - 2 * w[:, None] * (vf @ body_matrix(I, R, M_G, b).T)
-                - qf @ body_matrix(I, R, M_K, b)
-                - vf @ body_matrix(I, R, M_D, b)
-            )
-            F[:, s + 3 : s + 3 + m] = Qf
-            F[:, s + 2] = -2 * w * (csq * vf).sum(axis=1)
+        th, w = q[s + 2], v[s + 2]
+        eb = np.cos(th) + 1j * np.sin(th)
+        qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
+        Mq = matvec(body_matrix(I, R, M_MFF, b), qf)
+        Gv = matvec(body_matrix(I, R, M_G, b), vf)
+        Kq = matvec(body_matrix(I, R, M_K, b), qf)
+        Dv = matvec(body_matrix(I, R, M_D, b), vf)
+        sbar = c0[b]
+        Cv = 0j
+        Qt = 0.0
+        for j in range(m):
+            sbar += Call[f0 + j] * qf[j]
+            Cv += Call[f0 + j] * vf[j]
+            csq = csq_all[f0 + j] + Mq[j]
+            Qt -= 2 * w * csq * vf[j]
+            F[s + 3 + j] = w * w * csq - 2 * w * Gv[j] - Kq[j] - Dv[j]
         QR = eb * sbar * w * w - 2j * w * eb * Cv
-        F[:, s] = QR.real
-        F[:, s + 1] = QR.imag
-    for i in range(nvk):
+        F[s] = QR.real
+        F[s + 1] = QR.imag
+        F[s + 2] = Qt
+    for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
         s, m = qs[b], ms[b]
-        energy, f = vk_forces(I, R, i, _cols(Q, s + 3, m))
-        F[:, s + 3 : s + 3 + m] -= f
+        energy, fnl = vk_force(I, R, i, q[s + 3 : s + 3 + m])
+        for j in range(m):
+            F[s + 3 + j] -= fnl[j]
     return F
 
 
-def body_jacobians(I, R, Z, Q, V, A, e):
-    """d(M a - Q_v - Q_e)/dq and d(-Q_v - Q_e)/dv of every body, each (T, nq, nq)."""
-    nq, nvk = sizes(I)[0], sizes(I)[7]
+def body_jacobians(I, R, Z, q, v, a):
+    """d(M a - Q_v - Q_e)/dq and d(-Q_v - Q_e)/dv of every body, each (nq, nq)."""
+    nq = sizes(I)[0]
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     c0 = zvec(I, Z, B_C0)
     Call, csq_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ)
-    T = Q.shape[0]
-    Jx = np.zeros((T, nq, nq))
-    Jv = np.zeros((T, nq, nq))
+    Jx = np.zeros((nq, nq))
+    Jv = np.zeros((nq, nq))
     for b in range(qs.size):
         s, m, f0 = qs[b], ms[b], foff[b]
-        eb = e[:, b]
-        w = V[:, s + 2]
-        aR = A[:, s] + 1j * A[:, s + 1]
-        al = A[:, s + 2]
-        sbar = np.full(T, c0[b], dtype=np.complex128)
-        Caf = np.zeros(T, dtype=np.complex128)
-        Cvf = np.zeros(T, dtype=np.complex128)
-        csv = np.zeros(T)
-        if m:
-            C, c_sq = Call[f0 : f0 + m], csq_all[f0 : f0 + m]
-            qf, vf, af = _cols(Q, s + 3, m), _cols(V, s + 3, m), _cols(A, s + 3, m)
-            Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
-            K, D = body_matrix(I, R, M_K, b), body_matrix(I, R, M_D, b)
-            sbar = sbar + (qf * C).sum(axis=1)
-            Caf = (af * C).sum(axis=1)
-            Cvf = (vf * C).sum(axis=1)
-            csq = c_sq + qf @ Mff
-            csv = (csq * vf).sum(axis=1)
-            h = -1j * np.conj(eb) * aR  # B^T a_R
-            row_t = 2 * csq * al[:, None] + af @ G + 2 * w[:, None] * (vf @ Mff)
-            GTv = vf @ G.T
-            for j in range(m):
-                eC = eb * C[j]  # A C_j
-                X = (1j * al - w * w) * eC  # R rows, elastic columns (dq)
-                Jx[:, s, s + 3 + j] = X.real
-                Jx[:, s + 1, s + 3 + j] = X.imag
-                X = 2j * w * eC  # (dv)
-                Jv[:, s, s + 3 + j] = X.real
-                Jv[:, s + 1, s + 3 + j] = X.imag
-                hC = (np.conj(C[j]) * h).real
-                Jx[:, s + 2, s + 3 + j] = hC + row_t[:, j]
-                Jx[:, s + 3 + j, s + 2] = hC
-                Jv[:, s + 2, s + 3 + j] = 2 * w * csq[:, j]
-                Jv[:, s + 3 + j, s + 2] = -2 * w * csq[:, j] + 2 * GTv[:, j]
-                for i in range(m):
-                    Jx[:, s + 3 + j, s + 3 + i] = al * G[j, i] - w * w * Mff[j, i] + K[j, i]
-                    Jv[:, s + 3 + j, s + 3 + i] = 2 * w * G[j, i] + D[j, i]
+        th, w = q[s + 2], v[s + 2]
+        eb = np.cos(th) + 1j * np.sin(th)
+        aR = a[s] + 1j * a[s + 1]
+        al = a[s + 2]
+        qf, vf, af = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m], a[s + 3 : s + 3 + m]
+        Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
+        K, D = body_matrix(I, R, M_K, b), body_matrix(I, R, M_D, b)
+        Mq, Mv = matvec(Mff, qf), matvec(Mff, vf)
+        Gv = matvec(G, vf)
+        GTa = matvec(G.T, af)
+        h = -1j * np.conj(eb) * aR  # B^T a_R
+        sbar = c0[b]
+        Caf = 0j
+        Cvf = 0j
+        csv = 0.0
+        for j in range(m):
+            Cj = Call[f0 + j]
+            sbar += Cj * qf[j]
+            Caf += Cj * af[j]
+            Cvf += Cj * vf[j]
+            csq = csq_all[f0 + j] + Mq[j]
+            csv += csq * vf[j]
+            eC = eb * Cj  # A C_j
+            X = (1j * al - w * w) * eC  # R rows, q_f columns
+            Jx[s, s + 3 + j] = X.real
+            Jx[s + 1, s + 3 + j] = X.imag
+            X = 2j * w * eC
+            Jv[s, s + 3 + j] = X.real
+            Jv[s + 1, s + 3 + j] = X.imag
+            hC = (np.conj(Cj) * h).real
+            Jx[s + 2, s + 3 + j] = hC + 2 * csq * al + GTa[j] + 2 * w * Mv[j]
+            Jx[s + 3 + j, s + 2] = hC
+            Jv[s + 2, s + 3 + j] = 2 * w * csq
+            Jv[s + 3 + j, s + 2] = -2 * w * csq + 2 * Gv[j]
+            for i in range(m):
+                Jx[s + 3 + j, s + 3 + i] = al * G[j, i] - w * w * Mff[j, i] + K[j, i]
+                Jv[s + 3 + j, s + 3 + i] = 2 * w * G[j, i] + D[j, i]
         As = eb * sbar
         Bs = 1j * As
         X = -As * al + 1j * eb * Caf - Bs * w * w - 2 * w * eb * Cvf
-        Jx[:, s, s + 2] = X.real
-        Jx[:, s + 1, s + 2] = X.imag
+        Jx[s, s + 2] = X.real
+        Jx[s + 1, s + 2] = X.imag
         X = -2 * w * As + 2j * eb * Cvf
-        Jv[:, s, s + 2] = X.real
-        Jv[:, s + 1, s + 2] = X.imag
-        Jx[:, s + 2, s + 2] = -(np.conj(As) * aR).real
-        Jv[:, s + 2, s + 2] = 2 * csv
-    for i in range(nvk):
+        Jv[s, s + 2] = X.real
+        Jv[s + 1, s + 2] = X.imag
+        Jx[s + 2, s + 2] = -(np.conj(As) * aR).real
+        Jv[s + 2, s + 2] = 2 * csv
+    for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
         s, m = qs[b], ms[b]
-        Kt = vk_tangent(I, R, i, _cols(Q, s + 3, m))
-        Jx[:, s + 3 : s + 3 + m, s + 3 : s + 3 + m] += Kt
+        Kt = vk_tangent(I, R, i, q[s + 3 : s + 3 + m])
+        for j in range(m):
+            for k in range(m):
+                Jx[s + 3 + j, s + 3 + k] += Kt[j, k]
     return Jx, Jv
 
 
-def strain_energy(I, R, Q):
-    """Elastic energy of every body summed, 1/2 q_f.K q_f + the nonlinear part, (T,) [J]."""
-    nvk = sizes(I)[7]
+def strain_energy(I, R, q):
+    """Elastic energy of every body, 1/2 q_f.K q_f + the nonlinear part [J]."""
     qs, ms = ivec(I, B_QS), ivec(I, B_M)
-    U = np.zeros(Q.shape[0])
+    U = 0.0
     for b in range(qs.size):
-        m = ms[b]
-        if m:
-            qf = _cols(Q, qs[b] + 3, m)
-            U += 0.5 * ((qf @ body_matrix(I, R, M_K, b)) * qf).sum(axis=1)
-    for i in range(nvk):
+        s, m = qs[b], ms[b]
+        qf = q[s + 3 : s + 3 + m]
+        Kq = matvec(body_matrix(I, R, M_K, b), qf)
+        for j in range(m):
+            U += 0.5 * Kq[j] * qf[j]
+    for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
-        energy, f = vk_forces(I, R, i, _cols(Q, qs[b] + 3, ms[b]))
+        energy, f = vk_force(I, R, i, q[qs[b] + 3 : qs[b] + 3 + ms[b]])
         U += energy
     return U
 
@@ -505,473 +488,413 @@ def vk_data(I, R, i):
     ne = ivec(I, V_NE)[i]
     gw = rvec(I, R, V_GW)
     ng = gw.size
-    ndof = 3 * ne + 3
     o = ivec(I, V_POFF)[i]
-    Psi = rvec(I, R, V_PSI)[o : o + ndof * m].reshape((ndof, m))
+    Psi = rvec(I, R, V_PSI)[o : o + (3 * ne + 3) * m].reshape((3 * ne + 3, m))
     bu = rvec(I, R, V_BU)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
     bv = rvec(I, R, V_BV)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
     return Psi, ne, ivec(I, V_POINTWISE)[i], rvec(I, R, V_EALE)[i], bu, bv, gw
 
 
-def element_dofs(d, ne):
-    """The 6 DOFs (u, v, r of both nodes) of every element of a beam, (T, ne, 6)."""
-    T = d.shape[0]
-    de = np.empty((T, ne, 6))
-    de[:, :, :3] = np.ascontiguousarray(d[:, : 3 * ne]).reshape((T, ne, 3))
-    de[:, :, 3:] = np.ascontiguousarray(d[:, 3 : 3 * ne + 3]).reshape((T, ne, 3))
-    return de
-
-
-def vk_slopes(de, bu, bv):
-    """u' and v' at the Gauss points of every element, each (T, ne, ng)."""
-    T, ne = de.shape[0], de.shape[1]
-    ng = bu.shape[0]
-    a = np.zeros((T, ne, ng))
-    c = np.zeros((T, ne, ng))
-    for g in range(ng):
-        for j in range(6):
-            a[:, :, g] += bu[g, j] * de[:, :, j]
-            c[:, :, g] += bv[g, j] * de[:, :, j]
-    return a, c
-
-
 def vk_element(de, pointwise, eale, bu, bv, gw):
-    """Von Karman energy beyond the linear one and its gradient, per element.
+    """Von Karman energy beyond the linear one of one element and its gradient.
 
     E_e = EA Le sum_g W_g (u' h + h^2 / 2) with h = v'^2 / 2 at each Gauss point
     (``pointwise``) or h its element mean sum_g W_g v'_g^2 / 2 (default: reduced
     integration of the membrane strain, no membrane locking; ``modes.stiffening``).
 
+    Parameters
+    ----------
+    de : (6,) element DOFs u, v, r of both nodes
+
     Returns
     -------
-    energy : (T, ne) [J]
-    f : (T, ne, 6) d energy / d element DOFs [N, N m]
+    energy [J], f (6,) d energy / d de [N, N m]
     """
-    a, c = vk_slopes(de, bu, bv)
-    T, ne, ng = a.shape
-    h = 0.5 * c * c
-    f = np.zeros((T, ne, 6))
+    ng = gw.size
+    f = np.zeros(6)
+    a = bu @ de  # u' at the Gauss points (constant in the element)
+    c = bv @ de  # v'
     if pointwise:
-        energy = np.zeros((T, ne))
+        energy = 0.0
         for g in range(ng):
             wg = eale * gw[g]
-            energy += wg * (a[:, :, g] * h[:, :, g] + 0.5 * h[:, :, g] ** 2)
+            h = 0.5 * c[g] * c[g]
+            energy += wg * (a[g] * h + 0.5 * h * h)
             for j in range(6):
-                f[:, :, j] += wg * (
-                    h[:, :, g] * bu[g, j] + (a[:, :, g] + h[:, :, g]) * c[:, :, g] * bv[g, j]
-                )
+                f[j] += wg * (h * bu[g, j] + (a[g] + h) * c[g] * bv[g, j])
         return energy, f
-    hb = np.zeros((T, ne))
-    ab = np.zeros((T, ne))
+    hb = 0.0
+    ab = 0.0
     for g in range(ng):
-        hb += gw[g] * h[:, :, g]
-        ab += gw[g] * a[:, :, g]
-    energy = eale * (ab * hb + 0.5 * hb * hb)
+        hb += gw[g] * 0.5 * c[g] * c[g]
+        ab += gw[g] * a[g]
     for j in range(6):
         abd = 0.0
-        mj = np.zeros((T, ne))
+        mj = 0.0
         for g in range(ng):
             abd += gw[g] * bu[g, j]
-            mj += gw[g] * c[:, :, g] * bv[g, j]
-        f[:, :, j] = eale * (hb * abd + (ab + hb) * mj)
-    return energy, f
+            mj += gw[g] * c[g] * bv[g, j]
+        f[j] = eale * (hb * abd + (ab + hb) * mj)
+    return eale * (ab * hb + 0.5 * hb * hb), f
 
 
 def vk_element_tangent(de, pointwise, eale, bu, bv, gw):
-    """d f / d element DOFs of ``vk_element``, (T, ne, 6, 6), symmetric."""
-    a, c = vk_slopes(de, bu, bv)
-    T, ne, ng = a.shape
-    h = 0.5 * c * c
-    k = np.zeros((T, ne, 6, 6))
+    """d f / d de of ``vk_element``, (6, 6), symmetric."""
+    ng = gw.size
+    k = np.zeros((6, 6))
+    a = bu @ de
+    c = bv @ de
     if pointwise:
         for g in range(ng):
             wg = eale * gw[g]
+            h = 0.5 * c[g] * c[g]
             for i in range(6):
                 for j in range(6):
-                    k[:, :, i, j] += wg * (
-                        c[:, :, g] * (bu[g, i] * bv[g, j] + bv[g, i] * bu[g, j])
-                        + (a[:, :, g] + 3 * h[:, :, g]) * bv[g, i] * bv[g, j]
+                    k[i, j] += wg * (
+                        c[g] * (bu[g, i] * bv[g, j] + bv[g, i] * bu[g, j])
+                        + (a[g] + 3 * h) * bv[g, i] * bv[g, j]
                     )
         return k
-    hb = np.zeros((T, ne))
-    ab = np.zeros((T, ne))
-    for g in range(ng):
-        hb += gw[g] * h[:, :, g]
-        ab += gw[g] * a[:, :, g]
+    hb = 0.0
+    ab = 0.0
     abd = np.zeros(6)
-    mv = np.zeros((T, ne, 6))
-    for j in range(6):
-        for g in range(ng):
+    mv = np.zeros(6)
+    for g in range(ng):
+        hb += gw[g] * 0.5 * c[g] * c[g]
+        ab += gw[g] * a[g]
+        for j in range(6):
             abd[j] += gw[g] * bu[g, j]
-            mv[:, :, j] += gw[g] * c[:, :, g] * bv[g, j]
+            mv[j] += gw[g] * c[g] * bv[g, j]
     for i in range(6):
         for j in range(6):
             bvv = 0.0
             for g in range(ng):
                 bvv += gw[g] * bv[g, i] * bv[g, j]
-            k[:, :, i, j] = eale * (
-                abd[i] * mv[:, :, j]
-                + mv[:, :, i] * abd[j]
-                + mv[:, :, i] * mv[:, :, j]
-                + (ab + hb) * bvv
-            )
+            k[i, j] = eale * (abd[i] * mv[j] + mv[i] * abd[j] + mv[i] * mv[j] + (ab + hb) * bvv)
     return k
 
 
-def vk_forces(I, R, i, qf):
-    """Energy (T,) and force (T, m) of von Karman energy i at elastic coordinates qf (T, m):
+def vk_force(I, R, i, qf):
+    """Energy and force (m,) of von Karman energy i at elastic coordinates qf (m,):
     evaluated on the full mesh at d = Psi q_f and projected, f = Psi^T f_d (Ritz)."""
     Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
-    d = qf @ Psi.T
-    energy, fe = vk_element(element_dofs(d, ne), pointwise, eale, bu, bv, gw)
-    T = qf.shape[0]
-    fd = np.zeros((T, 3 * ne + 3))
-    fd[:, : 3 * ne] += np.ascontiguousarray(fe[:, :, :3]).reshape((T, 3 * ne))
-    fd[:, 3:] += np.ascontiguousarray(fe[:, :, 3:]).reshape((T, 3 * ne))
-    return energy.sum(axis=1), fd @ Psi
+    d = Psi @ np.ascontiguousarray(qf)
+    fd = np.zeros(3 * ne + 3)
+    energy = 0.0
+    for el in range(ne):
+        ee, fe = vk_element(d[3 * el : 3 * el + 6].copy(), pointwise, eale, bu, bv, gw)
+        energy += ee
+        for j in range(6):
+            fd[3 * el + j] += fe[j]
+    return energy, Psi.T @ fd
 
 
 def vk_tangent(I, R, i, qf):
-    """d force / d q_f of von Karman energy i, (T, m, m): Psi^T K_d Psi."""
+    """d force / d q_f of von Karman energy i, (m, m): Psi^T K_d Psi."""
     Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
-    d = qf @ Psi.T
-    ke = vk_element_tangent(element_dofs(d, ne), pointwise, eale, bu, bv, gw)
-    T, m = qf.shape
+    d = Psi @ np.ascontiguousarray(qf)
     ndof = 3 * ne + 3
-    out = np.empty((T, m, m))
-    for t in range(T):
-        Kd = np.zeros((ndof, ndof))
-        for el in range(ne):
-            Kd[3 * el : 3 * el + 6, 3 * el : 3 * el + 6] += ke[t, el]
-        out[t] = Psi.T @ (Kd @ Psi)
-    return out
-
-
-def _end(X, k, ground):
-    """Column k of X (T, npt), or the constant ``ground`` where k < 0 (the ground)."""
-    if k >= 0:
-        return X[:, k].copy()
-    return np.full(X.shape[0], ground, dtype=np.complex128)
-
-
-def _end_rows(X, k):
-    """X[:, k, :] (T, nq), or zeros where k < 0 (the ground does not move)."""
-    if k >= 0:
-        return X[:, k, :].copy()
-    return np.zeros((X.shape[0], X.shape[2]), dtype=np.complex128)
+    Kd = np.zeros((ndof, ndof))
+    for el in range(ne):
+        ke = vk_element_tangent(d[3 * el : 3 * el + 6].copy(), pointwise, eale, bu, bv, gw)
+        for r in range(6):
+            for c in range(6):
+                Kd[3 * el + r, 3 * el + c] += ke[r, c]
+    return Psi.T @ (Kd @ Psi)
 
 
 # -- applied forces -------------------------------------------------------------------
+def spring_geometry(I, Z, r, rv, i):
+    """d = r_a - r_b (or the ground point), its rate, and the length, of spring i."""
+    pa, pb = ivec(I, S_PA)[i], ivec(I, S_PB)[i]
+    d = r[pa] - zvec(I, Z, S_G)[i]
+    dv = rv[pa]
+    if pb >= 0:
+        d = r[pa] - r[pb]
+        dv = rv[pa] - rv[pb]
+    return d, dv, np.abs(d)
+
+
 def spring_forces(I, R, Z, r, rv):
-    """Point forces of the spring-dampers (T, npt) complex and their tensions (T, ns).
+    """Point forces of the spring-dampers (npt,) complex and their tensions (ns,).
 
     Tension F = k (l - l0) + c l' pulls the two ends together: -F e on end a and
     +F e on end b, e = (r_a - r_b) / l."""
     ns = sizes(I)[5]
     pa, pb = ivec(I, S_PA), ivec(I, S_PB)
-    gp = zvec(I, Z, S_G)
     k, cd, l0 = rvec(I, R, S_K), rvec(I, R, S_C), rvec(I, R, S_L0)
-    T, npt = r.shape
-    W = np.zeros((T, npt), dtype=np.complex128)
-    tension = np.zeros((T, ns))
+    W = np.zeros(r.size, dtype=np.complex128)
+    tension = np.zeros(ns)
     for i in range(ns):
-        d = r[:, pa[i]] - _end(r, pb[i], gp[i])
-        dv = rv[:, pa[i]] - _end(rv, pb[i], 0j)
-        l = np.abs(d)
-        e = d / np.where(l > 0, l, 1.0)
+        d, dv, l = spring_geometry(I, Z, r, rv, i)
+        if l == 0:
+            continue
+        e = d / l
         F = k[i] * (l - l0[i]) + cd[i] * (np.conj(e) * dv).real
-        F = np.where(l > 0, F, 0.0)
-        tension[:, i] = F
-        W[:, pa[i]] -= F * e
+        tension[i] = F
+        W[pa[i]] -= F * e
         if pb[i] >= 0:
-            W[:, pb[i]] += F * e
+            W[pb[i]] += F * e
     return W, tension
 
 
-def add_spring_jacobians(Hx, Hv, I, R, Z, r, rv, Jp, Djv):
-    """Hx += d(J_p^T W_s)/dq - (the fixed-W Hessian, added by the caller) and Hv +=
-    d(J_p^T W_s)/dv for the spring forces W_s (chain rule through l, l' and e)."""
-    ns = sizes(I)[5]
+def add_spring_jacobians(Hx, Hv, I, R, Z, nq, v, e, sp, ev, r, rv):
+    """Hx += d(J_p^T W_s)/dq beyond the fixed-W Hessian (added by the caller), Hv +=
+    d(J_p^T W_s)/dv, for the spring forces W_s (chain rule through l, l' and e)."""
     pa, pb = ivec(I, S_PA), ivec(I, S_PB)
-    gp = zvec(I, Z, S_G)
     k, cd, l0 = rvec(I, R, S_K), rvec(I, R, S_C), rvec(I, R, S_L0)
-    T, npt, nq = Jp.shape
-    for i in range(ns):
-        a, b = pa[i], pb[i]
-        d = r[:, a] - _end(r, b, gp[i])
-        dv = rv[:, a] - _end(rv, b, 0j)
-        Jd = Jp[:, a, :] - _end_rows(Jp, b)  # d(d)/dq (T, nq) complex
-        Dd = Djv[:, a, :] - _end_rows(Djv, b)  # d(dv)/dq
-        l = np.abs(d)
-        ok = l > 0
-        ls = np.where(ok, l, 1.0)
-        e = d / ls
-        ldot = (np.conj(e) * dv).real
-        F = np.where(ok, k[i] * (l - l0[i]) + cd[i] * ldot, 0.0)
-        dl = (np.conj(e)[:, None] * Jd).real  # (T, nq)
-        de = (Jd - e[:, None] * dl) / ls[:, None]  # d e/dq, complex (T, nq)
-        dldot_q = (np.conj(de) * dv[:, None]).real + (np.conj(e)[:, None] * Dd).real
-        dldot_v = dl  # d l'/dv = e . J_d
-        okf = ok.astype(np.float64)[:, None]
-        dF_q = (k[i] * dl + cd[i] * dldot_q) * okf
-        dF_v = (cd[i] * dldot_v) * okf
-        # W_a = -F e, W_b = +F e: g = J_a^T W_a + J_b^T W_b = -(J_a - J_b)^T (F e)
-        # d g / dq (beyond the fixed-W Hessian) = -J_d^T d(F e)/dq
-        dFe_q = e[:, None] * dF_q + F[:, None] * de  # (T, nq) complex
-        dFe_v = e[:, None] * dF_v
+    for i in range(sizes(I)[5]):
+        d, dv, l = spring_geometry(I, Z, r, rv, i)
+        if l == 0:
+            continue
+        Jd = point_jacobian_row(I, Z, nq, e, sp, pa[i])
+        Dd = point_djv_row(I, Z, nq, v, e, sp, ev, pa[i])
+        if pb[i] >= 0:
+            Jd = Jd - point_jacobian_row(I, Z, nq, e, sp, pb[i])
+            Dd = Dd - point_djv_row(I, Z, nq, v, e, sp, ev, pb[i])
+        u = d / l
+        F = k[i] * (l - l0[i]) + cd[i] * (np.conj(u) * dv).real
+        dl = (np.conj(u) * Jd).real  # dl/dq = dl'/dv, (nq,)
+        du = (Jd - u * dl) / l  # de/dq, complex (nq,)
+        dld = (np.conj(du) * dv).real + (np.conj(u) * Dd).real  # dl'/dq
+        # g = J_a^T W_a + J_b^T W_b = -J_d^T (F e): beyond the Hessian, -J_d^T d(F e)
         for c in range(nq):
-            Hx[:, :, c] -= (np.conj(Jd) * dFe_q[:, c : c + 1]).real
-            Hv[:, :, c] -= (np.conj(Jd) * dFe_v[:, c : c + 1]).real
+            dq = u * (k[i] * dl[c] + cd[i] * dld[c]) + F * du[c]
+            dvc = u * (cd[i] * dl[c])
+            for row in range(nq):
+                Hx[row, c] -= (np.conj(Jd[row]) * dq).real
+                Hv[row, c] -= (np.conj(Jd[row]) * dvc).real
 
 
-def torsion_forces(I, R, Q, V):
-    """Generalized forces of the torsional spring-dampers, (T, nq)."""
-    nq, nt = sizes(I)[0], sizes(I)[6]
+def add_torsion_forces(g, I, R, q, v):
+    """g += the generalized forces of the torsional spring-dampers: the moment
+    -k (theta_a - theta_b - angle0) - c (w_a - w_b) on a, the opposite on b."""
     ia, ib = ivec(I, T_A), ivec(I, T_B)
     k, cd, a0 = rvec(I, R, T_K), rvec(I, R, T_C), rvec(I, R, T_A0)
-    g = np.zeros((Q.shape[0], nq))
-    for i in range(nt):
-        th = Q[:, ia[i]] - a0[i]
-        w = V[:, ia[i]]
+    for i in range(sizes(I)[6]):
+        th = q[ia[i]] - a0[i]
+        w = v[ia[i]]
         if ib[i] >= 0:
-            th = th - Q[:, ib[i]]
-            w = w - V[:, ib[i]]
+            th -= q[ib[i]]
+            w -= v[ib[i]]
         mom = -k[i] * th - cd[i] * w
-        g[:, ia[i]] += mom
+        g[ia[i]] += mom
         if ib[i] >= 0:
-            g[:, ib[i]] -= mom
-    return g
+            g[ib[i]] -= mom
 
 
 def add_torsion_jacobians(Hx, Hv, I, R):
     """Hx += d(torsion forces)/dq, Hv += d/dv (constant)."""
-    nt = sizes(I)[6]
     ia, ib = ivec(I, T_A), ivec(I, T_B)
     k, cd = rvec(I, R, T_K), rvec(I, R, T_C)
-    for i in range(nt):
-        idx = np.array([ia[i], ib[i]])
-        sg = np.array([1.0, -1.0])
-        for p in range(2):
-            for s in range(2):
-                if idx[p] >= 0 and idx[s] >= 0:
-                    Hx[:, idx[p], idx[s]] -= k[i] * sg[p] * sg[s]
-                    Hv[:, idx[p], idx[s]] -= cd[i] * sg[p] * sg[s]
+    for i in range(sizes(I)[6]):
+        Hx[ia[i], ia[i]] -= k[i]
+        Hv[ia[i], ia[i]] -= cd[i]
+        if ib[i] >= 0:
+            Hx[ib[i], ib[i]] -= k[i]
+            Hv[ib[i], ib[i]] -= cd[i]
+            Hx[ia[i], ib[i]] += k[i]
+            Hx[ib[i], ia[i]] += k[i]
+            Hv[ia[i], ib[i]] += cd[i]
+            Hv[ib[i], ia[i]] += cd[i]
 
 
-def potential(I, R, Z, Q, r, Fpot):
-    """Potential energy of the conservative applied forces, (T,) [J]: constant global
-    point forces and gravity (-F . r_P, their weights ``Fpot`` (npt,) complex), and
-    the springs (1/2 k (l - l0)^2, 1/2 k theta^2)."""
-    ns, nt = sizes(I)[5], sizes(I)[6]
-    U = np.zeros(Q.shape[0])
+def potential(I, R, Z, q, r, Fpot):
+    """Potential energy of the conservative applied forces [J]: constant global point
+    forces and gravity (-F . r_P, their forces ``Fpot`` (npt,) complex) and the springs
+    (1/2 k (l - l0)^2, 1/2 k theta^2)."""
+    U = 0.0
     for k in range(Fpot.size):
-        if Fpot[k] != 0:
-            U -= (np.conj(Fpot[k]) * r[:, k]).real
-    pa, pb = ivec(I, S_PA), ivec(I, S_PB)
-    gp = zvec(I, Z, S_G)
+        U -= (np.conj(Fpot[k]) * r[k]).real
     ks, l0 = rvec(I, R, S_K), rvec(I, R, S_L0)
-    for i in range(ns):
-        d = r[:, pa[i]] - _end(r, pb[i], gp[i])
-        U += 0.5 * ks[i] * (np.abs(d) - l0[i]) ** 2
+    for i in range(sizes(I)[5]):
+        d, dv, l = spring_geometry(I, Z, r, r, i)
+        U += 0.5 * ks[i] * (l - l0[i]) ** 2
     ia, ib = ivec(I, T_A), ivec(I, T_B)
     kt, a0 = rvec(I, R, T_K), rvec(I, R, T_A0)
-    for i in range(nt):
-        th = Q[:, ia[i]] - a0[i]
+    for i in range(sizes(I)[6]):
+        th = q[ia[i]] - a0[i]
         if ib[i] >= 0:
-            th = th - Q[:, ib[i]]
+            th -= q[ib[i]]
         U += 0.5 * kt[i] * th * th
     return U
 
 
-# -- the assembled equations -------------------------------------------------------------
-def dynamics(I, R, Z, Q, V, Fg, Fb):
-    """Everything the residual and the post-processing share at (q, v).
-
-    Fg (T, npt) complex are the point forces given in the global frame (point
-    loads, gravity at the mass centres), Fb (T, npt) those given in the body
-    frame (rotated here). Returns e, r, sp, ev, Jp, the mass matrix M
-    (T, nq, nq) and the generalized applied force Q (T, nq) (quadratic velocity,
-    elastic, point loads, springs)."""
-    nq = sizes(I)[0]
+# -- one state: the assembled terms ---------------------------------------------------
+def point_forces(I, R, Z, e, r, rv, Fg, Fb):
+    """All applied point forces: global (Fg), body frame rotated (Fb), springs, (npt,)."""
     pb = ivec(I, P_B)
-    e = frames(I, Q)
-    r, sp, ev = points(I, Z, Q, V, e)
-    Jp = point_jacobians(I, Z, nq, e, sp)
-    rv = point_velocities(I, V, e, sp, ev)
-    W = Fg + e[:, pb] * Fb
-    Ws, tension = spring_forces(I, R, Z, r, rv)
-    Fq = body_forces(I, R, Z, Q, V, e) + generalized(Jp, W + Ws) + torsion_forces(I, R, Q, V)
-    M = body_mass(I, R, Z, Q, e)
-    return e, r, sp, ev, rv, Jp, M, Fq
+    W, tension = spring_forces(I, R, Z, r, rv)
+    for k in range(pb.size):
+        W[k] += Fg[k] + e[pb[k]] * Fb[k]
+    return W, tension
 
 
-def constraint_jacobian(I, R, nc, nq, Jp):
-    """Phi_q = L J_p, (T, nc, nq)."""
-    return L_times_matrix(I, R, nc, primitive_jacobian(I, nq, Jp))
+def applied(I, R, Z, q, v, e, sp, r, rv, Fg, Fb):
+    """Q(q, v, t): body forces, point loads, gravity, springs, torsion springs, (nq,)."""
+    F = body_forces(I, R, Z, q, v)
+    W, tension = point_forces(I, R, Z, e, r, rv, Fg, Fb)
+    add_generalized(F, I, Z, e, sp, W)
+    add_torsion_forces(F, I, R, q, v)
+    return F
 
 
 def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
     """F(t, y, y') for states Y, YP (T, N) into out (T, N); f, df (T, nc) the
-    prescribed motions f(t), f'(t) of the constraint rows."""
-    nq, nc, nb, npt, ncrd = sizes(I)[0], sizes(I)[1], sizes(I)[2], sizes(I)[3], sizes(I)[4]
-    Q, V = _cols(Y, 0, nq), _cols(Y, nq, nq)  # contiguous: one compiled specialisation
-    lam = _cols(Y, 2 * nq, nc)
-    Aq = _cols(YP, nq, nq)
-    e, r, sp, ev, rv, Jp, M, Fq = dynamics(I, R, Z, Q, V, Fg, Fb)
-    T = Y.shape[0]
-    Ma = np.zeros((T, nq))
-    for t in range(T):
-        Ma[t] = M[t] @ Aq[t]
-    Wl, wl = L_transpose_times(I, R, npt, ncrd, lam)
-    gl = generalized(Jp, Wl)
-    add_coordinate_forces(gl, I, wl)
-    out[:, :nq] = YP[:, :nq] - V
-    out[:, nq : 2 * nq] = Ma + gl - Fq
-    p = primitives(I, Q, r)
-    out[:, 2 * nq : 2 * nq + nc] = L_times(I, R, nc, p) - rvec(I, R, C_C) - f
-    if ggl:
-        mu = _cols(Y, 2 * nq + nc, nc)
-        Wm, wm = L_transpose_times(I, R, npt, ncrd, mu)
-        gm = generalized(Jp, Wm)
-        add_coordinate_forces(gm, I, wm)
-        out[:, :nq] += gm
-        pv = primitive_rates(I, V, rv)
-        out[:, 2 * nq + nc :] = L_times(I, R, nc, pv) - df
+    prescribed motions f(t), f'(t) of the constraint rows; Fg, Fb (T, npt) the
+    global and body-frame point forces."""
+    nq, nc = sizes(I)[0], sizes(I)[1]
+    cc = rvec(I, R, C_C)
+    L = L_matrix(I, R)
+    for t in range(Y.shape[0]):
+        q, v = Y[t, :nq], Y[t, nq : 2 * nq]
+        lam = Y[t, 2 * nq : 2 * nq + nc]
+        e = frames(I, q)
+        r, sp, ev, rv = points(I, Z, q, v, e)
+        Ma = body_mass(I, R, Z, q) @ np.ascontiguousarray(YP[t, nq : 2 * nq])
+        F = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
+        g = np.zeros(nq)
+        add_constraint_forces(g, I, R, Z, e, sp, lam)
+        phi = L @ primitives(I, q, r)
+        for i in range(nq):
+            out[t, i] = YP[t, i] - v[i]
+            out[t, nq + i] = Ma[i] + g[i] - F[i]
+        for i in range(nc):
+            out[t, 2 * nq + i] = phi[i] - cc[i] - f[t, i]
+        if ggl:
+            gm = np.zeros(nq)
+            add_constraint_forces(gm, I, R, Z, e, sp, Y[t, 2 * nq + nc : 2 * nq + 2 * nc])
+            pv = L @ primitives(I, v, rv)
+            for i in range(nq):
+                out[t, i] += gm[i]
+            for i in range(nc):
+                out[t, 2 * nq + nc + i] = pv[i] - df[t, i]
 
 
 def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
     """dF/dy + cj dF/dy' at one state y, yp (N,) into JJ (N, N); Fg, Fb (npt,)."""
-    nq, nc, nb, npt, ncrd = sizes(I)[0], sizes(I)[1], sizes(I)[2], sizes(I)[3], sizes(I)[4]
-    Y = y.reshape((1, y.size))
-    YP = yp.reshape((1, yp.size))
-    Q, V = _cols(Y, 0, nq), _cols(Y, nq, nq)
-    lam = _cols(Y, 2 * nq, nc)
-    A = _cols(YP, nq, nq)
-    Fg1 = Fg.reshape((1, Fg.size))
-    Fb1 = Fb.reshape((1, Fb.size))
-    pb = ivec(I, P_B)
-    e, r, sp, ev, rv, Jp, M, Fq = dynamics(I, R, Z, Q, V, Fg1, Fb1)
-    Jx, Jv = body_jacobians(I, R, Z, Q, V, A, e)
-    Djv = point_djv(I, Z, nq, V, e, sp, ev)
-    # applied point forces: d(J^T W)/dq at fixed W, body-frame forces' dW/dtheta,
-    # springs (their own chain rule), torsion springs. Jx and Jv hold d(-Q)/d.
-    W = Fg1 + e[:, pb] * Fb1
-    Ws, tension = spring_forces(I, R, Z, r, rv)
-    Hq = np.zeros((1, nq, nq))
-    Hv = np.zeros((1, nq, nq))
-    add_point_hessian(Hq, I, Z, e, sp, W + Ws)
-    qs = ivec(I, B_QS)
+    nq, nc, npt = sizes(I)[0], sizes(I)[1], sizes(I)[3]
+    q, v, a = y[:nq], y[nq : 2 * nq], yp[nq : 2 * nq]
+    e = frames(I, q)
+    r, sp, ev, rv = points(I, Z, q, v, e)
+    Jx, Jv = body_jacobians(I, R, Z, q, v, a)  # d(M a - Q_body)/dq, d(-Q_body)/dv
+    M = body_mass(I, R, Z, q)
+    # applied forces: d(J^T W)/dq at fixed W; body-frame forces' dW/dtheta; springs
+    # (their chain rule); torsion springs. Hq, Hv hold d(applied)/d.
+    Hq = np.zeros((nq, nq))
+    Hv = np.zeros((nq, nq))
+    W, tension = point_forces(I, R, Z, e, r, rv, Fg, Fb)
+    add_point_hessian(Hq, I, Z, e, sp, W)
+    pb, qs = ivec(I, P_B), ivec(I, B_QS)
     for k in range(npt):
-        if Fb1[0, k] != 0:
-            dW = 1j * e[0, pb[k]] * Fb1[0, k]  # d(A F_b)/dtheta
+        if Fb[k] != 0:
+            J = point_jacobian_row(I, Z, nq, e, sp, k)
+            dW = 1j * e[pb[k]] * Fb[k]  # d(A F_b)/dtheta
             col = qs[pb[k]] + 2
-            Hq[0, :, col] += (np.conj(Jp[0, k, :]) * dW).real
-    add_spring_jacobians(Hq, Hv, I, R, Z, r, rv, Jp, Djv)
+            for row in range(nq):
+                Hq[row, col] += (np.conj(J[row]) * dW).real
+    add_spring_jacobians(Hq, Hv, I, R, Z, nq, v, e, sp, ev, r, rv)
     add_torsion_jacobians(Hq, Hv, I, R)
-    Wl, wl = L_transpose_times(I, R, npt, ncrd, lam)
+    Wl, wl = split_weights(I, R, y[2 * nq : 2 * nq + nc])
     add_point_hessian(Jx, I, Z, e, sp, Wl)  # d(Phi_q^T lam)/dq
-    P = constraint_jacobian(I, R, nc, nq, Jp)[0]
+    P = constraint_jacobian(I, R, Z, nq, e, sp)
     JJ[:, :] = 0.0
     for i in range(nq):
         JJ[i, i] = cj
         JJ[i, nq + i] = -1.0
-    JJ[nq : 2 * nq, :nq] = Jx[0] - Hq[0]
-    JJ[nq : 2 * nq, nq : 2 * nq] = Jv[0] - Hv[0] + cj * M[0]
-    JJ[nq : 2 * nq, 2 * nq : 2 * nq + nc] = P.T
-    JJ[2 * nq : 2 * nq + nc, :nq] = P
+        for j in range(nq):
+            JJ[nq + i, j] = Jx[i, j] - Hq[i, j]
+            JJ[nq + i, nq + j] = Jv[i, j] - Hv[i, j] + cj * M[i, j]
+        for j in range(nc):
+            JJ[nq + i, 2 * nq + j] = P[j, i]
+            JJ[2 * nq + j, i] = P[j, i]
     if ggl:
-        mu = _cols(Y, 2 * nq + nc, nc)
-        Wm, wm = L_transpose_times(I, R, npt, ncrd, mu)
-        Hm = np.zeros((1, nq, nq))
+        Wm, wm = split_weights(I, R, y[2 * nq + nc : 2 * nq + 2 * nc])
+        Hm = np.zeros((nq, nq))
         add_point_hessian(Hm, I, Z, e, sp, Wm)
-        JJ[:nq, :nq] += Hm[0]
-        JJ[:nq, 2 * nq + nc :] = P.T
-        Dp = primitive_jacobian(I, nq, Djv)
-        for j in range(ncrd):  # coordinate rates do not depend on q
-            Dp[:, 2 * npt + j, :] = 0.0
-        JJ[2 * nq + nc :, :nq] = L_times_matrix(I, R, nc, Dp)[0]
-        JJ[2 * nq + nc :, nq : 2 * nq] = P
+        Dp = constraint_djv(I, R, Z, nq, v, e, sp, ev)
+        for i in range(nq):
+            for j in range(nq):
+                JJ[i, j] += Hm[i, j]
+            for j in range(nc):
+                JJ[i, 2 * nq + nc + j] = P[j, i]
+                JJ[2 * nq + nc + j, nq + i] = P[j, i]
+                JJ[2 * nq + nc + j, i] = Dp[j, i]
 
 
 def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
-    """The batched quantities of the post-processing at states (Q, V) (T, nq).
+    """The quantities of the post-processing at states (Q, V) (T, nq).
 
     Returns M (T, nq, nq), Phi_q (T, nc, nq), the applied force Q (T, nq),
     gamma = f'' - L quad_p (T, nc), Phi (T, nc), Phi_q v + Phi_t (T, nc), the
     strain and potential energies (T,) and the spring tensions (T, ns)."""
-    nq, nc = sizes(I)[0], sizes(I)[1]
-    e, r, sp, ev, rv, Jp, M, Fq = dynamics(I, R, Z, Q, V, Fg, Fb)
-    P = constraint_jacobian(I, R, nc, nq, Jp)
-    quad = point_quad(I, V, e, sp, ev)
-    qp = primitives(I, np.zeros_like(Q), quad)  # coordinates have no quadratic part
-    gamma = ddf - L_times(I, R, nc, qp)
-    phi = L_times(I, R, nc, primitives(I, Q, r)) - rvec(I, R, C_C) - f
-    pv = L_times(I, R, nc, primitive_rates(I, V, rv)) - df
-    Ws, tension = spring_forces(I, R, Z, r, rv)
-    return (
-        M,
-        P,
-        Fq,
-        gamma,
-        phi,
-        pv,
-        strain_energy(I, R, Q),
-        potential(I, R, Z, Q, r, Fpot),
-        tension,
-    )
+    nq, nc, npt, ns = sizes(I)[0], sizes(I)[1], sizes(I)[3], sizes(I)[5]
+    T = Q.shape[0]
+    cc = rvec(I, R, C_C)
+    L = L_matrix(I, R)
+    pb, qs = ivec(I, P_B), ivec(I, B_QS)
+    M = np.empty((T, nq, nq))
+    P = np.empty((T, nc, nq))
+    Fq = np.empty((T, nq))
+    gamma = np.empty((T, nc))
+    phi = np.empty((T, nc))
+    pv = np.empty((T, nc))
+    strain = np.empty(T)
+    pot = np.empty(T)
+    tension = np.empty((T, ns))
+    quad = np.empty(npt, dtype=np.complex128)
+    zero = np.zeros(nq)
+    for t in range(T):
+        q, v = Q[t], V[t]
+        e = frames(I, q)
+        r, sp, ev, rv = points(I, Z, q, v, e)
+        M[t] = body_mass(I, R, Z, q)
+        P[t] = constraint_jacobian(I, R, Z, nq, e, sp)
+        Fq[t] = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
+        for k in range(npt):  # r'' = J_p q'' + quad: -w^2 A s + 2 w B E v_f
+            w = v[qs[pb[k]] + 2]
+            quad[k] = -(w * w) * sp[k] + 2j * w * e[pb[k]] * ev[k]
+        gamma[t] = ddf[t] - L @ primitives(I, zero, quad)
+        phi[t] = L @ primitives(I, q, r) - cc - f[t]
+        pv[t] = L @ primitives(I, v, rv) - df[t]
+        strain[t] = strain_energy(I, R, q)
+        pot[t] = potential(I, R, Z, q, r, Fpot)
+        W, ten = spring_forces(I, R, Z, r, rv)
+        tension[t] = ten
+    return M, P, Fq, gamma, phi, pv, strain, pot, tension
 
 
-def nonconservative_power(I, R, Z, Q, V, Fg, Fb):
-    """Power of the applied forces that have no potential, (T,) [W]: time-dependent and
-    body-frame point forces (Fg, Fb: only those), spring and torsion dampers."""
-    nq, ns, nt = sizes(I)[0], sizes(I)[5], sizes(I)[6]
-    pb = ivec(I, P_B)
-    e = frames(I, Q)
-    r, sp, ev = points(I, Z, Q, V, e)
-    rv = point_velocities(I, V, e, sp, ev)
-    W = Fg + e[:, pb] * Fb
-    P = np.zeros(Q.shape[0])
-    for k in range(pb.size):
-        P += (np.conj(W[:, k]) * rv[:, k]).real
-    pa, pbs = ivec(I, S_PA), ivec(I, S_PB)
-    gp = zvec(I, Z, S_G)
+def powers(I, R, Z, Q, V, Fg, Fb):
+    """Power of the applied forces without a potential (time-dependent and body-frame
+    point forces Fg, Fb (T, npt), spring and torsion dampers) and of the bodies'
+    elastic damping -v_f.D v_f, each (T,) [W]."""
+    ns = sizes(I)[5]
+    pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
     cd = rvec(I, R, S_C)
-    for i in range(ns):
-        d = r[:, pa[i]] - _end(r, pbs[i], gp[i])
-        dv = rv[:, pa[i]] - _end(rv, pbs[i], 0j)
-        l = np.abs(d)
-        e_ = d / np.where(l > 0, l, 1.0)
-        ldot = np.where(l > 0, (np.conj(e_) * dv).real, 0.0)
-        P -= cd[i] * ldot * ldot
     ia, ib = ivec(I, T_A), ivec(I, T_B)
     ct = rvec(I, R, T_C)
-    for i in range(nt):
-        w = V[:, ia[i]]
-        if ib[i] >= 0:
-            w = w - V[:, ib[i]]
-        P -= ct[i] * w * w
-    return P
-
-
-def damping_power(I, R, V):
-    """Power of the bodies' elastic damping, -v_f.D v_f summed, (T,) [W] (<= 0)."""
-    qs, ms = ivec(I, B_QS), ivec(I, B_M)
-    P = np.zeros(V.shape[0])
-    for b in range(qs.size):
-        m = ms[b]
-        if m:
-            vf = _cols(V, qs[b] + 3, m)
-            P -= ((vf @ body_matrix(I, R, M_D, b)) * vf).sum(axis=1)
-    return P
-
-
-# the functions compiled by flexdae.dae.compiled (all of the above but the constants)
-FUNCTIONS = (
-    "ivec rvec zvec sizes _end _end_rows body_matrix _cols frames point_E points point_jacobians point_quad "
-    "point_velocities point_djv generalized add_point_hessian primitives primitive_rates "
-    "primitive_jacobian L_times L_times_matrix L_transpose_times add_coordinate_forces "
-    "body_mass body_forces body_jacobians strain_energy vk_data element_dofs vk_slopes "
-    "vk_element vk_element_tangent vk_forces vk_tangent spring_forces add_spring_jacobians "
-    "torsion_forces add_torsion_jacobians potential dynamics constraint_jacobian residual "
-    "jacobian outputs nonconservative_power damping_power"
-).split()
+    T = Q.shape[0]
+    p_applied = np.zeros(T)
+    p_damping = np.zeros(T)
+    for t in range(T):
+        q, v = Q[t], V[t]
+        e = frames(I, q)
+        r, sp, ev, rv = points(I, Z, q, v, e)
+        for k in range(pb.size):
+            p_applied[t] += (np.conj(Fg[t, k] + e[pb[k]] * Fb[t, k]) * rv[k]).real
+        for i in range(ns):
+            d, dv, l = spring_geometry(I, Z, r, rv, i)
+            if l > 0:
+                ld = (np.conj(d / l) * dv).real
+                p_applied[t] -= cd[i] * ld * ld
+        for i in range(ia.size):
+            w = v[ia[i]]
+            if ib[i] >= 0:
+                w -= v[ib[i]]
+            p_applied[t] -= ct[i] * w * w
+        for b in range(qs.size):
+            vf = v[qs[b] + 3 : qs[b] + 3 + ms[b]]
+            Dv = matvec(body_matrix(I, R, M_D, b), vf)
+            for j in range(ms[b]):
+                p_damping[t] -= Dv[j] * vf[j]
+    return p_applied, p_damping

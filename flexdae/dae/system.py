@@ -17,7 +17,8 @@ the index-1 system [[M, Phi_q^T], [Phi_q, 0]] [v'; lam] = [Q; gamma] for
 consistent initial values, and the batched post-processing of many output
 times (``outputs_many``). Every one of them evaluates the equations of
 ``flexdae.dae.equations``: compiled by numba (``backend="numba"``, the
-default when numba is installed) or as plain numpy (``backend="numpy"``).
+default when numba is installed) or as plain Python loops (``backend="python"``:
+the same numbers, ~100 times slower per call; for a machine without numba).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from flexdae.mbs.model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
 # "auto": numba when it imports, else numpy; both run the same source (equations.py)
-BACKENDS = ("auto", "numba", "numpy")
+BACKENDS = ("auto", "numba", "python")
 
 
 def _read_only(n: int) -> np.ndarray:
@@ -80,18 +81,18 @@ class System:
     # -- backends -------------------------------------------------------------------
     @staticmethod
     def resolve_backend(backend: str) -> str:
-        """The implementation that ``backend`` means here: "numba" or "numpy"."""
+        """The implementation that ``backend`` means here: "numba" or "python"."""
         if backend not in BACKENDS:
             raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        if backend == "numpy":
-            return "numpy"
+        if backend == "python":
+            return "python"
         from flexdae.dae import compiled
 
         if compiled.AVAILABLE:
             return "numba"
         if backend == "numba":
             raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
-        return "numpy"
+        return "python"
 
     @staticmethod
     def equations(backend: str = "auto"):
@@ -110,17 +111,7 @@ class System:
         A = self.arrays
         I, R, Z = A.I, A.R, A.Z
         ggl = formulation == "ggl"
-        if not A.motions and not A.loads:  # nothing depends on t: inputs once
-            f, df, _, Fg, Fb = A.inputs(np.zeros(1))
-
-            def inputs(t):
-                return f, df, Fg, Fb
-        else:
-
-            def inputs(t):
-                f, df, _, Fg, Fb = A.inputs(np.array([t]))
-                return f, df, Fg, Fb
-
+        inputs = A.inputs_at()
         N = self.layout.size(formulation)
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
 
@@ -145,17 +136,12 @@ class System:
         A = self.arrays
         I, R, Z = A.I, A.R, A.Z
         ggl = formulation == "ggl"
-        _, _, _, Fg0, Fb0 = A.inputs(np.zeros(1))
-        constant = not A.loads
-
+        inputs = A.inputs_at()
         N = self.layout.size(formulation)
         y1, yp1, J1 = np.empty(N), np.empty(N), np.empty((N, N))
 
         def jacobian(t, y, yp, res, cj, JJ):
-            if constant:
-                Fg, Fb = Fg0, Fb0
-            else:
-                _, _, _, Fg, Fb = A.inputs(np.array([t]))
+            _, _, Fg, Fb = inputs(t)
             y1[:] = y
             yp1[:] = yp
             eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, J1)
@@ -167,15 +153,15 @@ class System:
         return jacobian
 
     def make_residual(self, formulation: str):
-        """The plain-numpy residual (``residual_function(..., backend="numpy")``)."""
-        return self.residual_function(formulation, "numpy")
+        """The plain-Python residual (``residual_function(..., backend="python")``)."""
+        return self.residual_function(formulation, "python")
 
     def make_jacobian(self, formulation: str):
-        """The plain-numpy Jacobian (``jacobian_function(..., backend="numpy")``)."""
-        return self.jacobian_function(formulation, "numpy")
+        """The plain-Python Jacobian (``jacobian_function(..., backend="python")``)."""
+        return self.jacobian_function(formulation, "python")
 
     # -- single states (initial values) ---------------------------------------------------
-    def _batch(self, t, Q, V, backend="numpy"):
+    def _batch(self, t, Q, V, backend="python"):
         eq = self.equations(backend)
         A = self.arrays
         t = np.atleast_1d(np.asarray(t, float))
@@ -214,15 +200,14 @@ class System:
     def elastic_tangent(self, q) -> np.ndarray:
         """d(elastic force)/dq (the stiffness K and the nonlinear elastic tangent), (nq, nq),
         for the quasi-static start (``initial``)."""
-        eq = self.equations("numpy")
         A = self.arrays
-        Q = np.asarray(q, float)[None, :]
-        Z0 = np.zeros_like(Q)
-        Jx, _ = eq.body_jacobians(A.I, A.R, A.Z, Q, Z0, Z0, eq.frames(A.I, Q))
+        q = np.ascontiguousarray(q, dtype=float)
+        zero = np.zeros_like(q)
+        Jx, _ = equations.body_jacobians(A.I, A.R, A.Z, q, zero, zero)
         Kt = np.zeros((self.nq, self.nq))
-        for s in self.sl:
-            f = slice(s.start + 3, s.stop)
-            Kt[f, f] = Jx[0][f, f]
+        for name in self.layout.bodies:
+            f = self.layout.elastic_coordinates(name)
+            Kt[f, f] = Jx[f, f]
         return Kt
 
     def index1(self, t, q, v):
@@ -283,15 +268,12 @@ class System:
         V = np.ascontiguousarray(V, dtype=float)
         _, _, _, Fg, Fb = A.inputs(np.asarray(t, float))
         Fvar = Fg - A.F_const[None, :]
-        return (
-            eq.nonconservative_power(A.I, A.R, A.Z, Q, V, Fvar, Fb),
-            eq.damping_power(A.I, A.R, V),
-        )
+        return eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
 
     def energy(self, q, v) -> dict:
         """Kinetic, strain and potential (of conservative applied forces) energy [J]."""
         Q, V = np.asarray(q, float)[None], np.asarray(v, float)[None]
-        o = self.outputs_many(np.zeros(1), Q, V, backend="numpy")
+        o = self.outputs_many(np.zeros(1), Q, V, backend="python")
         return {k: float(o[k][0]) for k in ("kinetic", "strain", "potential")}
 
 

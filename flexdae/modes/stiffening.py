@@ -160,6 +160,8 @@ class VonKarman:
 
     Attributes
     ----------
+    weight : ndarray, shape (n_elements * 5,)
+        Gauss weights times the element length [m] (the points of ``slopes``).
     EA : float
         Axial stiffness [N].
     has_axial : bool
@@ -192,6 +194,7 @@ class VonKarman:
         self.element_length = beam.element_length
         self.EA = beam.material.youngs_modulus * beam.section.area
         self.bu, self.bv = slope_matrices(GAUSS_XI, beam.element_length)  # (5, 6)
+        self.weight = np.tile(GAUSS_W * beam.element_length, beam.elements)
         self.size = modes.size
         self.name = modes.name
         bu_all = self.Psi[beam.element_dofs()]  # (ne, 6, m) nodal DOFs per coordinate
@@ -213,9 +216,11 @@ class VonKarman:
         return f"VonKarman({self.name!r}, m={self.size}, elements={self.elements})"
 
     # -- evaluation: the equations of flexdae.dae.equations (vk_element) ----------------
-    def _elements(self, QF: np.ndarray) -> np.ndarray:
-        d = np.atleast_2d(np.asarray(QF, dtype=float)) @ self.Psi.T
-        return eq.element_dofs(d, self.elements)
+    def _element_dofs(self, qf: np.ndarray) -> np.ndarray:
+        """The 6 DOFs (u, v, r of both nodes) of every element at d = Psi q_f, (ne, 6)."""
+        d = self.Psi @ np.asarray(qf, dtype=float)
+        ne = self.elements
+        return np.concatenate([d[: 3 * ne].reshape(ne, 3), d[3:].reshape(ne, 3)], axis=1)
 
     def _args(self):
         return (
@@ -226,51 +231,48 @@ class VonKarman:
             GAUSS_W,
         )
 
-    def _project(self, fe: np.ndarray) -> np.ndarray:
-        T, ne = fe.shape[0], self.elements
-        fd = np.zeros((T, 3 * ne + 3))
-        fd[:, : 3 * ne] += fe[:, :, :3].reshape(T, 3 * ne)
-        fd[:, 3:] += fe[:, :, 3:].reshape(T, 3 * ne)
-        return fd @ self.Psi
-
     def slopes(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """u' and v' [-] at the Gauss points, each shape (n_elements * 5,)."""
-        a, c = eq.vk_slopes(self._elements(qf), self.bu, self.bv)
-        return a.reshape(-1), c.reshape(-1)
+        de = self._element_dofs(qf)
+        return (de @ self.bu.T).reshape(-1), (de @ self.bv.T).reshape(-1)
 
     def axial_force(self, qf: np.ndarray) -> np.ndarray:
         """N = EA (u' + v'^2/2) [N] at the Gauss points, shape (n_elements * 5,)
         (with ``membrane="element"`` the element's mean, repeated on its points)."""
-        a, c = eq.vk_slopes(self._elements(qf), self.bu, self.bv)
+        a, c = (x.reshape(self.elements, -1) for x in self.slopes(qf))
         h = 0.5 * c * c
         if self.membrane == "element":
-            h = np.repeat((h @ GAUSS_W)[..., None], GAUSS_W.size, axis=-1)
+            h = np.repeat((h @ GAUSS_W)[:, None], GAUSS_W.size, axis=1)
         return (self.EA * (a + h)).reshape(-1)
 
     def energy(self, qf: np.ndarray) -> float:
         """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' h + h^2/2), h = v'^2/2
         (pointwise, or its element mean)."""
-        return float(self.energy_many(np.asarray(qf)[None, :])[0])
+        args = self._args()
+        return float(sum(eq.vk_element(de, *args)[0] for de in self._element_dofs(qf)))
 
     def force(self, qf: np.ndarray) -> np.ndarray:
         """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
-        return self.force_many(np.asarray(qf)[None, :])[0]
+        args = self._args()
+        ne = self.elements
+        fd = np.zeros(3 * ne + 3)
+        for e, de in enumerate(self._element_dofs(qf)):
+            fd[3 * e : 3 * e + 6] += eq.vk_element(de, *args)[1]
+        return self.Psi.T @ fd
 
     def tangent(self, qf: np.ndarray) -> np.ndarray:
         """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
-        ke = eq.vk_element_tangent(self._elements(qf), *self._args())[0]
-        ne, ndof = self.elements, 3 * self.elements + 3
-        Kd = np.zeros((ndof, ndof))
-        for e in range(ne):
-            Kd[3 * e : 3 * e + 6, 3 * e : 3 * e + 6] += ke[e]
+        args = self._args()
+        ne = self.elements
+        Kd = np.zeros((3 * ne + 3, 3 * ne + 3))
+        for e, de in enumerate(self._element_dofs(qf)):
+            Kd[3 * e : 3 * e + 6, 3 * e : 3 * e + 6] += eq.vk_element_tangent(de, *args)
         return self.Psi.T @ Kd @ self.Psi
 
     def energy_many(self, QF: np.ndarray) -> np.ndarray:
         """energy() for states QF, shape (T, m) -> (T,) [J]."""
-        energy, _ = eq.vk_element(self._elements(QF), *self._args())
-        return energy.sum(axis=1)
+        return np.array([self.energy(q) for q in np.atleast_2d(QF)])
 
     def force_many(self, QF: np.ndarray) -> np.ndarray:
         """force() for states QF, shape (T, m) -> (T, m)."""
-        _, fe = eq.vk_element(self._elements(QF), *self._args())
-        return self._project(fe)
+        return np.array([self.force(q) for q in np.atleast_2d(QF)])

@@ -30,10 +30,11 @@ measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
 nonzeros of the analytic Jacobian at three random states: structural zeros
 are exact zeros of every term.
 
-Residual and Jacobian (option ``backend``, ``dae.BACKENDS``): ``"auto"``
-takes the numba-compiled ones when numba is installed, else the vectorized
-numpy ones (``kernel``); ``"reference"`` the body-by-body equations of
-``dae``. All are tested equal to the reference to 1e-12.
+Residual and Jacobian (option ``backend``, ``flexdae.dae.system.BACKENDS``):
+the one source ``flexdae.dae.equations``, compiled by numba (``"numba"``,
+what ``"auto"`` takes when numba is installed) or run as plain Python loops
+(``"python"``); both are tested equal to an independent body-by-body oracle
+(tests/oracle.py) to 1e-12.
 
 Other IDA options keep SUNDIALS' defaults: max_order 5 (measured on the
 4-element Nodal rod, GGL, rtol 1e-6: orders 3 and 2 took 5.2x and 0.7x the
@@ -318,7 +319,7 @@ def simulate(
         Linear solver (module docstring).
     jacobian : {"analytic", "dq"}
         flexdae's analytic Jacobian or scikit-sundae's difference quotient.
-    backend : {"auto", "numba", "numpy", "reference"}
+    backend : {"auto", "numba", "python"}
         Residual and Jacobian implementation (``dae.BACKENDS``).
     divergence_bound : float
         Stop (status DIVERGED) when a flexible body's largest nodal
