@@ -3,10 +3,15 @@
 The source is not copied: this module executes equations.py a second time
 into a module of its own (``flexdae.dae._equations_jit``, registered in
 ``sys.modules`` so that numba can cache it) and replaces each function there
-by its numba-compiled form; the compiled functions then call each other. The
-plain module stays plain numpy. Compiled code is cached on disk next to
-equations.py (``__pycache__``): the first run after a change of equations.py
-compiles (about a minute on two cores), later runs load the cache.
+by its numba-compiled form. The entry points (``ENTRY_POINTS``: what
+``flexdae.dae.system`` calls) are compiled as functions of their own; every
+other function is inlined into them (``inline="always"``), so the on-disk
+cache holds four functions and loads in ~0.3 s instead of ~0.7 s for forty,
+and a residual call is ~9 us instead of ~16 (measured 2026-12-16 on the
+paper's 1N1C model). The plain module stays plain Python. Compiled code is
+cached next to equations.py (``__pycache__``): the first run after a change
+of equations.py compiles (about two minutes on two cores), later runs load
+the cache.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     AVAILABLE = False
 
 _NAME = "flexdae.dae._equations_jit"
+ENTRY_POINTS = ("residual", "jacobian", "outputs", "powers")
 
 
 def _build():
@@ -36,7 +42,8 @@ def _build():
     exec(compile(source, equations.__file__, "exec"), mod.__dict__)  # noqa: S102
     for name, fn in list(mod.__dict__.items()):
         if isinstance(fn, types.FunctionType) and fn.__code__.co_filename == equations.__file__:
-            setattr(mod, name, numba.njit(cache=True, nogil=True)(fn))
+            inline = "never" if name in ENTRY_POINTS else "always"
+            setattr(mod, name, numba.njit(cache=True, nogil=True, inline=inline)(fn))
     return mod
 
 

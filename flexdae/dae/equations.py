@@ -138,7 +138,8 @@ def point_E(I, Z, k):
 
 
 def matvec(A, x):
-    """A x for a small dense A (m, m) and x (m,), as a loop."""
+    """A x for a small dense A (n, m) and x (m,), as a loop (compiled, it beats a BLAS
+    call on the matrices of a model's bodies and constraints)."""
     m = x.size
     out = np.zeros(A.shape[0])
     for i in range(A.shape[0]):
@@ -304,7 +305,11 @@ def constraint_djv(I, R, Z, nq, v, e, sp, ev):
 def split_weights(I, R, lam):
     """L^T lam as point forces (npt,) complex and coordinate forces (ncrd,)."""
     npt = sizes(I)[3]
-    w = L_matrix(I, R).T @ np.ascontiguousarray(lam)
+    L = L_matrix(I, R)
+    w = np.zeros(L.shape[1])
+    for i in range(L.shape[0]):
+        for c in range(L.shape[1]):
+            w[c] += L[i, c] * lam[i]
     W = np.empty(npt, dtype=np.complex128)
     for k in range(npt):
         W[k] = w[2 * k] + 1j * w[2 * k + 1]
@@ -751,11 +756,11 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         lam = Y[t, 2 * nq : 2 * nq + nc]
         e = frames(I, q)
         r, sp, ev, rv = points(I, Z, q, v, e)
-        Ma = body_mass(I, R, Z, q) @ np.ascontiguousarray(YP[t, nq : 2 * nq])
+        Ma = matvec(body_mass(I, R, Z, q), YP[t, nq : 2 * nq])
         F = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
         g = np.zeros(nq)
         add_constraint_forces(g, I, R, Z, e, sp, lam)
-        phi = L @ primitives(I, q, r)
+        phi = matvec(L, primitives(I, q, r))
         for i in range(nq):
             out[t, i] = YP[t, i] - v[i]
             out[t, nq + i] = Ma[i] + g[i] - F[i]
@@ -764,7 +769,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         if ggl:
             gm = np.zeros(nq)
             add_constraint_forces(gm, I, R, Z, e, sp, Y[t, 2 * nq + nc : 2 * nq + 2 * nc])
-            pv = L @ primitives(I, v, rv)
+            pv = matvec(L, primitives(I, v, rv))
             for i in range(nq):
                 out[t, i] += gm[i]
             for i in range(nc):
@@ -854,9 +859,9 @@ def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
         for k in range(npt):  # r'' = J_p q'' + quad: -w^2 A s + 2 w B E v_f
             w = v[qs[pb[k]] + 2]
             quad[k] = -(w * w) * sp[k] + 2j * w * e[pb[k]] * ev[k]
-        gamma[t] = ddf[t] - L @ primitives(I, zero, quad)
-        phi[t] = L @ primitives(I, q, r) - cc - f[t]
-        pv[t] = L @ primitives(I, v, rv) - df[t]
+        gamma[t] = ddf[t] - matvec(L, primitives(I, zero, quad))
+        phi[t] = matvec(L, primitives(I, q, r)) - cc - f[t]
+        pv[t] = matvec(L, primitives(I, v, rv)) - df[t]
         strain[t] = strain_energy(I, R, q)
         pot[t] = potential(I, R, Z, q, r, Fpot)
         W, ten = spring_forces(I, R, Z, r, rv)

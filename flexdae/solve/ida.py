@@ -403,7 +403,11 @@ def simulate(
                 if watch.progress is not None:
                     watch.passed(counts["t_last"])
             counts["t_last"] = t
-        if watch.stop or (watch.armed and watch.beyond(y)):
+            # the bound, once per step attempt (its first Newton iterate, the predictor):
+            # per call it cost as much as the compiled residual itself
+            if watch.armed:
+                watch.beyond(y)
+        if watch.stop:
             out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
         try:
