@@ -129,14 +129,17 @@ class Assembled:
         df = np.zeros((1, self.nc))
         Fg = self.F_const[None, :].copy()
         Fb = np.zeros((1, self.npt), dtype=complex)
-        motions = [(rows.start, rows.stop, mo.f, mo.df) for rows, mo in self.motions]
+        f0, df0 = f[0], df[0]  # 1-d views: scalar stores are the cheapest numpy writes
+        motions = [
+            (r, mo.f, mo.df) for rows, mo in self.motions for r in range(rows.start, rows.stop)
+        ]
         loads = [(k, fn, body_frame) for k, fn, body_frame in self.loads]
         const = self.F_const
 
         def at(t):
-            for a, b, fn, dfn in motions:
-                f[0, a:b] = fn(t)
-                df[0, a:b] = dfn(t)
+            for r, fn, dfn in motions:
+                f0[r] = fn(t)
+                df0[r] = dfn(t)
             if loads:
                 Fg[0] = const
                 Fb[0] = 0.0

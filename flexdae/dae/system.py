@@ -161,7 +161,7 @@ class System:
         return self.jacobian_function(formulation, "python")
 
     # -- single states (initial values) ---------------------------------------------------
-    def _batch(self, t, Q, V, backend="python"):
+    def _batch(self, t, Q, V, backend="auto"):
         eq = self.equations(backend)
         A = self.arrays
         t = np.atleast_1d(np.asarray(t, float))
@@ -169,8 +169,8 @@ class System:
         return eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
 
     def _one(self, t, q, v=None):
-        q = np.asarray(q, float)[None, :]
-        v = np.zeros_like(q) if v is None else np.asarray(v, float)[None, :]
+        q = np.ascontiguousarray(np.asarray(q, float)[None, :])
+        v = np.zeros_like(q) if v is None else np.ascontiguousarray(np.asarray(v, float)[None, :])
         return self._batch(t, q, v)
 
     def mass(self, q) -> np.ndarray:

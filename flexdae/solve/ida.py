@@ -403,8 +403,7 @@ def simulate(
                 if watch.progress is not None:
                     watch.passed(counts["t_last"])
             counts["t_last"] = t
-            # the bound, once per step attempt (its first Newton iterate, the predictor):
-            # per call it cost as much as the compiled residual itself
+            # the bound, once per step attempt (its first Newton iterate, the predictor)
             if watch.armed:
                 watch.beyond(y)
         if watch.stop:
@@ -486,6 +485,7 @@ class _Watch:
         # the elastic coordinates in y: a slice for one body (no copy), else indices
         idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
         self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
+        self.wmax = np.abs(self.W).max(axis=0, initial=0.0)  # for the cheap bound in beyond
         self.flex = bool(flex)
         self.armed = self.flex  # the residual checks the bound (off while stepping by outputs)
         self.t_out, self.bound, self.progress = t_out, bound, progress
@@ -500,8 +500,15 @@ class _Watch:
         self.stop = True
 
     def beyond(self, y) -> bool:
-        """Whether a deflection in state y exceeds the bound (or is not finite)."""
-        if not np.abs(self.W @ y[self.cols]).max() <= self.bound:
+        """Whether a deflection in state y exceeds the bound (or is not finite).
+
+        First the cheap upper bound sum_j max_i |W_ij| |q_j| >= max |W q| (one
+        product; the exact check, which cost ~16 us per step on the 4-element
+        Nodal rod, only where that bound is reached)."""
+        qf = y[self.cols]
+        if self.wmax @ np.abs(qf) <= self.bound:
+            return self.tripped
+        if not np.abs(self.W @ qf).max() <= self.bound:
             self.tripped = self.stop = True
         return self.tripped
 
