@@ -35,18 +35,6 @@ FORMULATIONS = ("index3", "ggl")
 BACKENDS = ("auto", "numba", "python")
 
 
-def _read_only(n: int) -> np.ndarray:
-    """Zeros (n,) typed as IDA's y and yp reach the callbacks: read-only.
-
-    numba compiles (or loads from its cache) one specialization per argument
-    type, and read-only is part of the type: a first call on such arrays at
-    set-up keeps that cost out of the integration's clock.
-    """
-    y = np.zeros(n)
-    y.flags.writeable = False
-    return y
-
-
 class System:
     """Numerical form of a model. Pure functions of (t, y, y'); no solver state.
 
@@ -104,40 +92,41 @@ class System:
         return equations
 
     # -- IDA callbacks ------------------------------------------------------------------
-    def residual_function(self, formulation: str, backend: str = "auto"):
-        """``res(t, y, yp, out)`` for IDA."""
-        used = self.backend_used[formulation] = self.resolve_backend(backend)
-        eq = self.equations(used)
+    def _callback_setup(self, formulation: str, backend: str):
+        """What both callbacks need: the equations module, the packed arrays, GGL?, the
+        per-call inputs and the DAE size."""
+        used = self.resolve_backend(backend)
         A = self.arrays
-        I, R, Z = A.I, A.R, A.Z
-        ggl = formulation == "ggl"
-        inputs = A.inputs_at()
         N = self.layout.size(formulation)
+        return used, self.equations(used), A.I, A.R, A.Z, formulation == "ggl", A.inputs_at(), N
+
+    def residual_function(self, formulation: str, backend: str = "auto"):
+        """``res(t, y, yp, out)`` for IDA.
+
+        y and yp are copied into buffers owned here, so whatever arrays IDA or a
+        caller passes (read-only views, slices) the compiled equations see one
+        argument type: numba compiles a single specialisation. With numba the
+        set-up calls the residual once, which loads (or compiles) it before any
+        clock starts."""
+        used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
+        self.backend_used[formulation] = used
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
 
         def residual(t, y, yp, out):
-            # copies into owned buffers: one argument type whatever IDA passes (read-only
-            # views), so numba compiles a single specialisation
             f, df, Fg, Fb = inputs(t)
             Y[0] = y
             YP[0] = yp
             eq.residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, OUT)
             out[:] = OUT[0]
 
-        if used == "numba":  # compile or load the specialisation IDA's arrays need
-            y0 = _read_only(self.layout.size(formulation))
-            residual(0.0, y0, y0, np.empty(y0.size))
+        if used == "numba":
+            residual(0.0, np.zeros(N), np.zeros(N), np.empty(N))
         return residual
 
     def jacobian_function(self, formulation: str, backend: str = "auto"):
-        """Dense ``jac(t, y, yp, res, cj, JJ)``: dF/dy + cj dF/dy' into JJ."""
-        used = self.resolve_backend(backend)
-        eq = self.equations(used)
-        A = self.arrays
-        I, R, Z = A.I, A.R, A.Z
-        ggl = formulation == "ggl"
-        inputs = A.inputs_at()
-        N = self.layout.size(formulation)
+        """Dense ``jac(t, y, yp, res, cj, JJ)``: dF/dy + cj dF/dy' into JJ (buffers as
+        for ``residual_function``)."""
+        used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         y1, yp1, J1 = np.empty(N), np.empty(N), np.empty((N, N))
 
         def jacobian(t, y, yp, res, cj, JJ):
@@ -148,8 +137,7 @@ class System:
             JJ[:, :] = J1
 
         if used == "numba":
-            y0 = _read_only(self.layout.size(formulation))
-            jacobian(0.0, y0, y0, None, 1.0, np.empty((y0.size, y0.size)))
+            jacobian(0.0, np.zeros(N), np.zeros(N), None, 1.0, np.empty((N, N)))
         return jacobian
 
     def make_residual(self, formulation: str):
