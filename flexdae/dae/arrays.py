@@ -234,8 +234,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
                 cols = [2 * k, 2 * k + 1]
             else:
                 coords.append(qs[tm.body] + tm.kin.k)
-                cols = [None]  # resolved once npt is known
-                cols = [("c", len(coords) - 1)]
+                cols = [("c", len(coords) - 1)]  # a column number once npt is known
             for i in range(Lb.shape[0]):
                 for j, col in enumerate(cols):
                     if Lb[i, j] != 0:

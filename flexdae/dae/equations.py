@@ -1,5 +1,5 @@
 """The equations of motion, written once: every term of the residual, of its
-Jacobian and of the post-processed quantities, for a batch of T states.
+Jacobian and of the post-processed quantities.
 
 This module is the single source of flexdae's dynamics, written as plain
 loops over states, bodies, coordinates and points (the ``@njit``-optional
@@ -13,9 +13,11 @@ body-by-body version as a test oracle.
 Data. The model's constants arrive packed in three flat arrays ``I`` (int),
 ``R`` (float) and ``Z`` (complex) made by ``flexdae.dae.arrays``; field k of
 the table at the head of ``I`` is read with ``ivec``, ``rvec``, ``zvec`` (the
-field numbers are the constants below). States are batched: ``Q``, ``V``,
-``A`` have shape (T, nq) (coordinates, velocities, accelerations in the order
-of ``StateLayout``: per body x, y, theta, then its elastic coordinates).
+field numbers are the constants below). One state is q, v, a (nq,)
+(coordinates, velocities, accelerations in the order of ``StateLayout``: per
+body x, y, theta, then its elastic coordinates); the entry points
+``residual``, ``outputs`` and ``powers`` take batches (T, ...) and loop over
+them (the IDA residual is a batch of one), ``jacobian`` one state.
 
 Planar vectors are complex numbers: (x, y) = x + iy, so A(theta) s = e s
 with e = exp(i theta), B(theta) s = dA/dtheta s = i e s, and a . b =
