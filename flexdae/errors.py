@@ -57,6 +57,14 @@ class SolverError(FlexdaeError):
         self.t = t
 
 
+class ResultsFileError(FlexdaeError):
+    """A results file that cannot be read (``Results.load``).
+
+    It does not exist, is not HDF5, is truncated or malformed, or has a schema
+    version this flexdae does not read. The message names the file and the problem.
+    """
+
+
 def _scalar(part: str, name: str, value) -> float:
     """``value`` as a float if it is a real number (not a bool, string or array)."""
     try:

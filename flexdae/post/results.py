@@ -10,8 +10,9 @@ A ``Results`` is immutable: a frozen dataclass whose arrays are read-only
 
 HDF5 schema (``Results.save``; h5py)::
 
-    /                     attrs: status, success, message, formulation,
-                                 flexdae_version, options (JSON), stats (JSON)
+    /                     attrs: schema_version (int), status, success, message,
+                                 formulation, flexdae_version, options (JSON),
+                                 stats (JSON)
     /t                    (T,)        output times [s]
     /q, /v, /a            (T, nq)     coordinates, velocities, accelerations
     /lam                  (T, nc)     multipliers (from the index-1 system)
@@ -27,17 +28,48 @@ HDF5 schema (``Results.save``; h5py)::
 
 Files written before ``status`` existed are loaded with the status their
 ``success`` attribute implies (REACHED_T_END or SOLVER_FAILURE).
+
+Schema versions. ``save`` writes ``SCHEMA_VERSION`` as the root attribute
+``schema_version``; ``load`` reads the versions in ``SUPPORTED_SCHEMA_VERSIONS``
+and raises ``ResultsFileError`` for any other (a newer flexdae's file says so):
+
+=======  ====================================================================
+version  contents
+=======  ====================================================================
+1        The layout above. ``status`` may be absent (files older than it;
+         see above). Files written before ``schema_version`` existed have
+         this same layout and no attribute: a missing ``schema_version`` is
+         read as version 1, and the layout is then checked like any version
+         1 file (a required dataset or attribute missing is an error).
+=======  ====================================================================
+
+A new version is needed when a reader of the old one would misread the file
+(a dataset renamed, re-shaped or given other units); an added optional item
+that old readers ignore does not need one.
+
+``load`` raises ``ResultsFileError`` (a ``FlexdaeError``), naming the file and
+the problem, for a path that does not exist, a file that is not HDF5, a
+truncated file, a missing required dataset, group or attribute, an array of
+the wrong shape, or an unsupported schema version; never a bare h5py, OSError
+or KeyError.
 """
 
 from __future__ import annotations
 
 import enum
 import json
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from flexdae.errors import InputError, ModelError
+from flexdae.errors import InputError, ModelError, ResultsFileError
+
+SCHEMA_VERSION = 1
+"""The ``schema_version`` that ``Results.save`` writes (table in the module docstring)."""
+
+SUPPORTED_SCHEMA_VERSIONS = (1,)
+"""The schema versions ``Results.load`` reads."""
 
 
 class Status(enum.StrEnum):
@@ -289,6 +321,7 @@ class Results:
         from flexdae import __version__
 
         with h5py.File(path, "w") as h:
+            h.attrs["schema_version"] = SCHEMA_VERSION
             h.attrs["status"] = self.status.value
             h.attrs["success"] = self.success
             h.attrs["message"] = self.message
@@ -328,55 +361,110 @@ class Results:
 
     @classmethod
     def load(cls, path) -> Results:
+        """Read a file written by ``save`` (any of ``SUPPORTED_SCHEMA_VERSIONS``).
+
+        Raises
+        ------
+        ResultsFileError
+            The path does not exist, is not an HDF5 file, is truncated or
+            malformed, or has another schema version (module docstring).
+        """
         import h5py
 
-        with h5py.File(path, "r") as h:
-            bodies = {}
-            for name, g in h["bodies"].items():
-                a, b = g.attrs["slice"]
-                bodies[name] = BodyInfo(
-                    name,
-                    slice(int(a), int(b)),
-                    str(g.attrs["kind"]),
-                    g["Psi"][()] if "Psi" in g else None,
-                    g["x0"][()] if "x0" in g else None,
-                    tuple(json.loads(g.attrs["labels"])),
+        name = os.fspath(path)
+        if not os.path.exists(name):
+            raise _file_error(name, "does not exist")
+        if os.path.isdir(name):
+            raise _file_error(name, "is a directory, not a results file")
+        try:
+            is_hdf5 = h5py.is_hdf5(name)
+        except OSError as e:
+            raise _file_error(name, f"cannot be read ({e})") from e
+        if not is_hdf5:
+            raise _file_error(
+                name, "is not an HDF5 file (no HDF5 signature); expected a file written by "
+                "Results.save (flexdae run writes results.h5)"
+            )  # fmt: skip
+        try:
+            h = h5py.File(name, "r")
+        except OSError as e:
+            if "truncated" in str(e):
+                problem = (
+                    f"is truncated ({os.path.getsize(name)} bytes; HDF5: {e}): it was cut "
+                    "short while being written or copied; write it again"
                 )
-            joints = {}
-            for name, g in h["joints"].items():
-                a, b = g.attrs["slice"]
-                order = json.loads(g.attrs["bodies"])
-                joints[name] = {
-                    "slice": slice(int(a), int(b)),
-                    "bodies": {
-                        bn: {"force": g[bn]["force"][()], "moment": g[bn]["moment"][()]}
-                        for bn in order
-                    },
-                }
-            if "status" in h.attrs:
-                status = Status(str(h.attrs["status"]))
-            else:  # written before status existed
-                ok = bool(h.attrs["success"])
-                status = Status.REACHED_T_END if ok else Status.SOLVER_FAILURE
-            return cls(
-                status=status,
-                message=str(h.attrs["message"]),
-                formulation=str(h.attrs["formulation"]),
-                t=h["t"][()],
-                q=h["q"][()],
-                v=h["v"][()],
-                a=h["a"][()],
-                lam=h["lam"][()],
-                mu=h["mu"][()] if "mu" in h else None,
-                coord_names=tuple(json.loads(h["layout"].attrs["coord_names"])),
-                row_names=tuple(json.loads(h["layout"].attrs["row_names"])),
-                bodies=bodies,
-                joints=joints,
-                drift={k: v[()] for k, v in h["drift"].items()},
-                energy={k: v[()] for k, v in h["energy"].items()},
-                stats=json.loads(h.attrs["stats"]),
-                options=json.loads(h.attrs["options"]),
+            else:
+                problem = f"is not a readable HDF5 file ({e})"
+            raise _file_error(name, problem) from e
+        with h:
+            try:
+                return cls._from_h5(_Reader(h, name))
+            except ResultsFileError:
+                raise
+            except (OSError, RuntimeError) as e:  # HDF5 could not read a block
+                raise _file_error(name, f"is corrupt or truncated (HDF5: {e})") from e
+            except (KeyError, ValueError, TypeError) as e:
+                raise _file_error(name, f"is malformed ({type(e).__name__}: {e})") from e
+
+    @classmethod
+    def _from_h5(cls, r: _Reader) -> Results:
+        """Results from an open file (version checked first, then each required item)."""
+        h = r.h
+        r.check_version()
+        bodies = {}
+        for name, g in r.group(h, "bodies").items():
+            a, b = r.attr(g, "slice")
+            kind = str(r.attr(g, "kind"))
+            flexible = kind == "flexible" or "Psi" in g  # then Psi and x0 are required
+            bodies[name] = BodyInfo(
+                name,
+                slice(int(a), int(b)),
+                kind,
+                r.dataset(g, "Psi") if flexible else None,
+                r.dataset(g, "x0") if flexible else None,
+                tuple(r.json_attr(g, "labels")),
             )
+        joints = {}
+        for name, g in r.group(h, "joints").items():
+            a, b = r.attr(g, "slice")
+            per = {}
+            for bn in r.json_attr(g, "bodies"):
+                gb = r.group(g, bn)
+                per[bn] = {"force": r.dataset(gb, "force"), "moment": r.dataset(gb, "moment")}
+            joints[name] = {"slice": slice(int(a), int(b)), "bodies": per}
+        if "status" in h.attrs:
+            raw = str(h.attrs["status"])
+            try:
+                status = Status(raw)
+            except ValueError:
+                raise r.fail(
+                    f"attribute 'status' of / is {raw!r}, not one of {[s.value for s in Status]}"
+                ) from None
+        else:  # written before status existed
+            ok = bool(r.attr(h, "success"))
+            status = Status.REACHED_T_END if ok else Status.SOLVER_FAILURE
+        arrays = {k: r.dataset(h, k) for k in ("t", "q", "v", "a", "lam")}
+        arrays["mu"] = r.dataset(h, "mu") if "mu" in h else None
+        r.check_shapes(arrays)
+        lay = r.group(h, "layout")
+        drift, energy = r.group(h, "drift"), r.group(h, "energy")
+        for g, keys in ((drift, ("position", "velocity")), (energy, _ENERGY_KEYS)):
+            for k in keys:
+                r.dataset(g, k)  # required
+        return cls(
+            status=status,
+            message=str(r.attr(h, "message")),
+            formulation=str(r.attr(h, "formulation")),
+            **arrays,
+            coord_names=tuple(r.json_attr(lay, "coord_names")),
+            row_names=tuple(r.json_attr(lay, "row_names")),
+            bodies=bodies,
+            joints=joints,
+            drift={k: r.dataset(drift, k) for k in drift},
+            energy={k: r.dataset(energy, k) for k in energy},
+            stats=r.json_attr(h, "stats"),
+            options=r.json_attr(h, "options"),
+        )
 
     def to_csv(self, path, columns: dict) -> None:
         """Write ``t`` and the given named arrays (each shape (T,)) as CSV."""
@@ -385,3 +473,99 @@ class Results:
         np.savetxt(
             path, data, delimiter=",", header=",".join(["t"] + names), comments="", fmt="%.12g"
         )
+
+
+_ENERGY_KEYS = ("kinetic", "strain", "potential")
+
+
+def _file_error(name: str, problem: str) -> ResultsFileError:
+    return ResultsFileError(f"results file {name!r} {problem}")
+
+
+class _Reader:
+    """Required items of an open results file, each missing one an error naming it."""
+
+    def __init__(self, h, name: str):
+        self.h = h
+        self.name = name
+
+    def fail(self, problem: str) -> ResultsFileError:
+        return _file_error(self.name, f"is malformed: {problem}")
+
+    def check_version(self) -> int:
+        """The file's schema version (a missing attribute is version 1), if supported."""
+        raw = self.h.attrs.get("schema_version")
+        if raw is None:
+            return 1  # written before schema_version existed: the version 1 layout
+        if isinstance(raw, bool | np.bool_) or not isinstance(raw, int | np.integer):
+            raise self.fail(f"attribute 'schema_version' of / is {raw!r}, not an integer")
+        version = int(raw)
+        if version not in SUPPORTED_SCHEMA_VERSIONS:
+            from flexdae import __version__
+
+            n = len(SUPPORTED_SCHEMA_VERSIONS)
+            supported = ", ".join(map(str, SUPPORTED_SCHEMA_VERSIONS))
+            problem = (
+                f"has schema version {version}; flexdae {__version__} reads "
+                f"version{'s' if n > 1 else ''} {supported}"
+            )
+            if version > SCHEMA_VERSION:
+                by = self.h.attrs.get("flexdae_version")
+                by = f" ({by})" if by and str(by) != __version__ else ""
+                problem += (
+                    f": the file was written by a newer flexdae{by}; upgrade flexdae to read it"
+                )
+            raise _file_error(self.name, problem)
+        return version
+
+    def attr(self, obj, key: str):
+        if key not in obj.attrs:
+            raise self.fail(f"required attribute {key!r} of {obj.name} is missing")
+        return obj.attrs[key]
+
+    def json_attr(self, obj, key: str):
+        raw = self.attr(obj, key)
+        try:
+            return json.loads(raw)
+        except (TypeError, ValueError):
+            raise self.fail(f"attribute {key!r} of {obj.name} is not JSON: {raw!r}") from None
+
+    def group(self, obj, key: str):
+        import h5py
+
+        item = obj.get(key)
+        if not isinstance(item, h5py.Group):
+            what = "missing" if item is None else "not a group"
+            raise self.fail(f"required group {_join(obj.name, key)} is {what}")
+        return item
+
+    def dataset(self, obj, key: str) -> np.ndarray:
+        import h5py
+
+        item = obj.get(key)
+        if not isinstance(item, h5py.Dataset):
+            what = "missing" if item is None else "not a dataset"
+            raise self.fail(f"required dataset {_join(obj.name, key)} is {what}")
+        return item[()]
+
+    def check_shapes(self, arrays: dict) -> None:
+        """/t is (T,); /q, /v, /a are (T, nq); /lam and /mu are (T, nc)."""
+        t = arrays["t"]
+        if t.ndim != 1:
+            raise self.fail(f"dataset /t has shape {t.shape}, expected (T,)")
+        nq = arrays["q"].shape[1] if arrays["q"].ndim == 2 else None
+        for k in ("q", "v", "a", "lam", "mu"):
+            x = arrays[k]
+            if x is None:
+                continue
+            n = nq if k in ("q", "v", "a") else arrays["lam"].shape[-1]
+            if x.ndim != 2 or x.shape[0] != t.shape[0] or (n is not None and x.shape[1] != n):
+                want = "(T, nq)" if k in ("q", "v", "a") else "(T, nc)"
+                raise self.fail(
+                    f"dataset /{k} has shape {x.shape}, expected {want} with T = {t.shape[0]} "
+                    "(the length of /t)"
+                )
+
+
+def _join(parent: str, key: str) -> str:
+    return f"{parent.rstrip('/')}/{key}"
