@@ -19,7 +19,9 @@ Mode kinds (all on the free DOFs, i.e. with the reference conditions held):
 - ``F`` foreshortening shape of a pair of the set's other shapes: the axial
   field u_ij = -1/2 int_0^x psi_i' psi_j' dx, which lets a body with
   geometric stiffening bend without spurious membrane strain (``stiffening``);
-  pairs (1,1), (1,2), (2,2), ... in the order of the other shapes.
+  pairs (1,1), (1,2), (2,2), ... in the order of the other shapes; a pair
+  whose shape is a combination of the shapes before it is skipped (logged at
+  INFO) and the next pair taken, e.g. F(N1,N3) in ``"3N1C(17x)5F"``.
 
 A set string combines them: ``"1N1C"``, ``"2N"``, ``"1A"``, ``"3N1A1C"``,
 ``"Nodal"``, ``"1N1C(5x)1F"``. As in the paper, ``A`` and ``C`` in a set that also has normal
@@ -31,6 +33,7 @@ DOF of the i-th static mode is the i-th entry of ``attach_dofs`` /
 from __future__ import annotations
 
 import difflib
+import logging
 import re
 from dataclasses import dataclass
 
@@ -39,6 +42,8 @@ import scipy.linalg as sla
 
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import Beam, condensation_basis, dof_name
+
+log = logging.getLogger(__name__)
 
 ITILDE = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -527,9 +532,17 @@ def _foreshortening_shapes(p: _Problem, Psi, labels, count, spec):
     without membrane strain (u' + v'^2/2 = 0 for v = a psi_i: u = a^2 u_ii),
     as a Ritz vector at the nodes' axial DOFs (``stiffening`` module
     docstring, membrane locking). Pairs in the order (1,1), (1,2), (2,2),
-    (1,3), ... of the shapes listed before; ``count`` of them. The slopes come
-    from each element's cubic Hermite interpolant, integrated exactly
-    (3-point Gauss: the integrand is of degree 4 per element).
+    (1,3), ... of the shapes listed before; the first ``count`` of them whose
+    shape is independent of the shapes before it (the set's other shapes and
+    the F shapes already taken), judged by the same test and tolerance as
+    ``_check_independent``. A dependent pair adds nothing to the span but
+    would make the basis singular (e.g. with sine modes and an axial shape
+    u ~ x such as RC(17x), F(N1,N3) is a combination of F(N1,N1), F(N2,N2)
+    and that shape; a pair with a shape that does not bend gives a zero
+    shape), so it is skipped and named in an INFO log record; raises if fewer
+    than ``count`` pairs are independent. The
+    slopes come from each element's cubic Hermite interpolant, integrated
+    exactly (3-point Gauss: the integrand is of degree 4 per element).
     """
     beam = p.beam
     n_shapes = Psi.shape[1]
@@ -554,8 +567,11 @@ def _foreshortening_shapes(p: _Problem, Psi, labels, count, spec):
     )
     dofs = beam.element_dofs()[:, [1, 2, 4, 5]]  # (elements, 4)
     slopes = np.einsum("gk,ekm->egm", bv, Psi[dofs])  # (elements, gauss, shapes)
-    cols, out_labels = [], []
-    for i, j in pairs[:count]:
+    M = beam.mass_matrix()
+    cols, out_labels, skipped = [], [], []
+    for i, j in pairs:
+        if len(cols) == count:
+            break
         du = -0.5 * np.einsum("g,eg->e", w, slopes[:, :, i] * slopes[:, :, j])
         u = np.concatenate([[0.0], np.cumsum(du)])  # at the nodes, u(0) = 0
         col = np.zeros(beam.ndof)
@@ -568,8 +584,33 @@ def _foreshortening_shapes(p: _Problem, Psi, labels, count, spec):
                 "free axially (simply supported or cantilever reference)"
             )
         col[list(p.fixed)] = 0.0
+        label = f"F({labels[i]},{labels[j]})"
+        Q = np.hstack([Psi, *cols, col[:, None]])
+        G = Q.T @ M @ Q
+        if not G[-1, -1] > 0:  # a zero shape (a pair with a non-bending shape)
+            skipped.append(label)
+            continue
+        d = np.sqrt(np.diag(G))
+        if _new_part(G / np.outer(d, d), Q.shape[1] - 1) < _DEPENDENCE_TOL:
+            skipped.append(label)
+            continue
         cols.append(col[:, None])
-        out_labels.append(f"F({labels[i]},{labels[j]})")
+        out_labels.append(label)
+    if len(cols) < count:
+        raise ModeSetError(
+            f"mode set {spec!r}: {count}F asks for {count} foreshortening shapes, but only "
+            f"{len(cols)} of the {len(pairs)} pairs of its {n_shapes} other shapes are "
+            f"independent (dependent: {', '.join(skipped)}); ask for at most {len(cols)}F "
+            "or add bending shapes"
+        )
+    if skipped:
+        log.info(
+            "mode set %r: skipped the foreshortening pair(s) %s, each a combination of the "
+            "shapes before it; the set's F shapes are %s",
+            spec,
+            ", ".join(skipped),
+            ", ".join(out_labels),
+        )
     return np.hstack(cols), out_labels
 
 
@@ -619,7 +660,23 @@ def _finish(name, beam, fixed, Psi, labels) -> ModeSet:
     return ModeSet(name, beam, tuple(fixed), Psi, tuple(labels), Kr, Mr, freqs, inv)
 
 
-def _check_independent(name, Psi, M, labels, tol=1e-8):
+# A shape whose M-orthogonal part (relative to the shapes before it) has a
+# squared M-norm below this fraction of its own counts as dependent.
+_DEPENDENCE_TOL = 1e-8
+
+
+def _new_part(Gn, j) -> float:
+    """Squared M-norm of the part of shape j M-orthogonal to shapes 0..j-1.
+
+    ``Gn`` is the Gram matrix Psi^T M Psi scaled to unit diagonal, so the
+    result is a fraction of shape j's own M-norm^2 (1: orthogonal, 0: in the
+    span of the earlier shapes).
+    """
+    coef = np.linalg.lstsq(Gn[:j, :j], Gn[:j, j], rcond=None)[0]
+    return float(1.0 - Gn[:j, j] @ coef)
+
+
+def _check_independent(name, Psi, M, labels, tol=_DEPENDENCE_TOL):
     """Raise if a column of Psi is (nearly) a combination of the earlier ones."""
     G = Psi.T @ M @ Psi
     d = np.sqrt(np.diag(G))
@@ -628,10 +685,7 @@ def _check_independent(name, Psi, M, labels, tol=1e-8):
             raise ModeSetError(f"mode set {name!r}: mode {labels[j]} has no mass (zero shape)")
     Gn = G / np.outer(d, d)
     for j in range(1, len(d)):
-        A = Gn[:j, :j]
-        b = Gn[:j, j]
-        coef = np.linalg.lstsq(A, b, rcond=None)[0]
-        rest = 1.0 - b @ coef
+        rest = _new_part(Gn, j)
         if rest < tol:
             raise ModeSetError(
                 f"mode set {name!r}: mode {labels[j]} is a combination of "
