@@ -16,6 +16,7 @@ from flexdae.errors import (
     MeshError,
     ModelError,
     ModeSetError,
+    ResultsFileError,
     SolverError,
 )
 from flexdae.fem.beam import Beam, Material, Section
@@ -62,6 +63,7 @@ __all__ = [
     "Revolute",
     "RigidBody",
     "Section",
+    "ResultsFileError",
     "SolverError",
     "SpringDamper",
     "Status",
