@@ -415,14 +415,20 @@ def simulate(
             watch.fail(exc)
             out.fill(np.nan)
 
-    def jac(t, y, yp, r, cj, JJ):
+    def jac_dense(t, y, yp, r, cj, JJ) -> bool:
+        """The analytic Jacobian into the dense JJ; False once a callback has failed."""
         counts["jac"] += 1
         if watch.stop:
-            return
+            return False
         try:
             jac_fn(t, y, yp, r, cj, JJ)
         except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
             watch.fail(exc)
+            return False
+        return True
+
+    def jac(t, y, yp, r, cj, JJ):
+        jac_dense(t, y, yp, r, cj, JJ)
 
     pattern = None
     if opts["linsolver"] == "sparse" or jacobian == "dq":
@@ -433,15 +439,8 @@ def simulate(
         dense = np.empty((N, N))
 
         def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
-            counts["jac"] += 1
-            if watch.stop:
-                return
-            try:
-                jac_fn(t, y, yp, r, cj, dense)
-            except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
-                watch.fail(exc)
-                return
-            JJ[:] = dense[rows, cols]
+            if jac_dense(t, y, yp, r, cj, dense):
+                JJ[:] = dense[rows, cols]
 
     with warnings.catch_warnings():
         # sksundae warns that its DQ routine yields to jacfn when both a
