@@ -581,10 +581,10 @@ def vk_element_tangent(de, pointwise, eale, bu, bv, gw):
     return k
 
 
-def vk_force(I, R, i, qf):
-    """Energy and force (m,) of von Karman energy i at elastic coordinates qf (m,):
-    evaluated on the full mesh at d = Psi q_f and projected, f = Psi^T f_d (Ritz)."""
-    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
+def vk_projected(Psi, ne, pointwise, eale, bu, bv, gw, qf):
+    """Energy and force (m,) of a von Karman beam on the basis Psi (ndof, m) at the
+    elastic coordinates qf (m,): evaluated element by element on the full mesh at
+    d = Psi q_f and projected, f = Psi^T f_d (a Ritz projection)."""
     d = Psi @ np.ascontiguousarray(qf)
     fd = np.zeros(3 * ne + 3)
     energy = 0.0
@@ -596,9 +596,8 @@ def vk_force(I, R, i, qf):
     return energy, Psi.T @ fd
 
 
-def vk_tangent(I, R, i, qf):
-    """d force / d q_f of von Karman energy i, (m, m): Psi^T K_d Psi."""
-    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
+def vk_projected_tangent(Psi, ne, pointwise, eale, bu, bv, gw, qf):
+    """d force / d q_f of ``vk_projected``, (m, m): Psi^T K_d Psi."""
     d = Psi @ np.ascontiguousarray(qf)
     ndof = 3 * ne + 3
     Kd = np.zeros((ndof, ndof))
@@ -608,6 +607,18 @@ def vk_tangent(I, R, i, qf):
             for c in range(6):
                 Kd[3 * el + r, 3 * el + c] += ke[r, c]
     return Psi.T @ (Kd @ Psi)
+
+
+def vk_force(I, R, i, qf):
+    """Energy and force (m,) of the model's von Karman energy i (``vk_projected``)."""
+    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
+    return vk_projected(Psi, ne, pointwise, eale, bu, bv, gw, qf)
+
+
+def vk_tangent(I, R, i, qf):
+    """d force / d q_f of the model's von Karman energy i, (m, m)."""
+    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
+    return vk_projected_tangent(Psi, ne, pointwise, eale, bu, bv, gw, qf)
 
 
 # -- applied forces -------------------------------------------------------------------

@@ -66,11 +66,11 @@ def project_positions(system, q, t0, *, cols=None, tol=1e-12, max_iter=50):
     cols = _reference_columns(system) if cols is None else cols
     scale = max(1.0, float(np.abs(q[cols]).max(initial=0.0)))
     for _ in range(max_iter):
-        r = system.phi(q, t0)
+        st = system.terms(t0, q)
+        r = st.phi
         if np.abs(r).max(initial=0.0) <= tol * scale:
             return q
-        P = system.phi_q(q)[:, cols]
-        dq = np.linalg.lstsq(P, -r, rcond=None)[0]
+        dq = np.linalg.lstsq(st.phi_q[:, cols], -r, rcond=None)[0]
         q[cols] += dq
         if not np.all(np.isfinite(q)):
             break
@@ -180,10 +180,7 @@ def _quasi_static_at(t0, q, v, system, ref, el, tol, max_iter):
     nr, ne, nc = ref.size, el.size, system.nc
     change = np.inf
     for _ in range(max_iter):
-        M = system.mass(q)
-        P = system.phi_q(q)
-        Q = system.applied(t0, q, v)
-        g = system.gamma(q, v, t0)
+        M, P, Q, g, _ = system.terms(t0, q, v)
         # K, and with geometric stiffening its tangent (a Newton step in q_f)
         Kt = system.elastic_tangent(q)
         A = np.zeros((nr + ne + nc, nr + ne + nc))

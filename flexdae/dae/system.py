@@ -23,6 +23,8 @@ the same numbers, ~100 times slower per call; for a machine without numba).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from flexdae.dae import equations
@@ -33,6 +35,16 @@ from flexdae.mbs.model import Model, StateLayout
 FORMULATIONS = ("index3", "ggl")
 # "auto": numba when it imports, else numpy; both run the same source (equations.py)
 BACKENDS = ("auto", "numba", "python")
+
+
+class StateTerms(NamedTuple):
+    """The terms of the equations at one state (``System.terms``)."""
+
+    mass: np.ndarray  # M, (nq, nq)
+    phi_q: np.ndarray  # Phi_q, (nc, nq)
+    applied: np.ndarray  # Q(q, v, t), (nq,)
+    gamma: np.ndarray  # (nc,)
+    phi: np.ndarray  # Phi(q, t), (nc,)
 
 
 class System:
@@ -156,34 +168,38 @@ class System:
         f, df, ddf, Fg, Fb = A.inputs(t)
         return eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
 
-    def _one(self, t, q, v=None):
+    def terms(self, t, q, v=None) -> StateTerms:
+        """M, Phi_q, Q, gamma and Phi at one state (v = 0 if not given), from one
+        evaluation of the equations (for the consistent initial values)."""
         q = np.ascontiguousarray(np.asarray(q, float)[None, :])
         v = np.zeros_like(q) if v is None else np.ascontiguousarray(np.asarray(v, float)[None, :])
-        return self._batch(t, q, v)
+        M, P, Fq, gamma, phi, *_ = self._batch(t, q, v)
+        return StateTerms(M[0], P[0], Fq[0], gamma[0], phi[0])
 
     def mass(self, q) -> np.ndarray:
         """M(q), shape (nq, nq)."""
-        return self._one(0.0, q)[0][0]
+        return self.terms(0.0, q).mass
 
     def applied(self, t, q, v) -> np.ndarray:
         """Q(q, v, t): quadratic velocity, elastic and applied forces, shape (nq,)."""
-        return self._one(t, q, v)[2][0]
+        return self.terms(t, q, v).applied
 
     def phi(self, q, t) -> np.ndarray:
-        return self._one(t, q)[4][0]
+        return self.terms(t, q).phi
 
     def phi_q(self, q) -> np.ndarray:
-        return self._one(0.0, q)[1][0]
+        return self.terms(0.0, q).phi_q
+
+    def phi_t_many(self, t) -> np.ndarray:
+        """Phi_t = -f'(t) at the times t (T,), shape (T, nc)."""
+        return -self.arrays.inputs(np.asarray(t, float))[1]
 
     def phi_t(self, t) -> np.ndarray:
         """Phi_t = -f'(t), shape (nc,)."""
-        return -self.arrays.inputs(np.atleast_1d(float(t)))[1][0]
-
-    def phi_t_many(self, t) -> np.ndarray:
-        return -self.arrays.inputs(np.asarray(t, float))[1]
+        return self.phi_t_many(np.atleast_1d(float(t)))[0]
 
     def gamma(self, q, v, t) -> np.ndarray:
-        return self._one(t, q, v)[3][0]
+        return self.terms(t, q, v).gamma
 
     def elastic_tangent(self, q) -> np.ndarray:
         """d(elastic force)/dq (the stiffness K and the nonlinear elastic tangent), (nq, nq),
@@ -206,8 +222,8 @@ class System:
         a : ndarray, shape (nq,)
         lam : ndarray, shape (nc,)
         """
-        M, P, Fq, gamma, *_ = self._one(t, q, v)
-        sol = _index1_solve(M, P, Fq, gamma)
+        st = self.terms(t, q, v)
+        sol = _index1_solve(st.mass[None], st.phi_q[None], st.applied[None], st.gamma[None])
         return sol[0, : self.nq], sol[0, self.nq :]
 
     # -- many output times at once (post-processing) --------------------------------------

@@ -223,7 +223,10 @@ class VonKarman:
         return np.concatenate([d[: 3 * ne].reshape(ne, 3), d[3:].reshape(ne, 3)], axis=1)
 
     def _args(self):
+        """Basis and element data in the order of ``equations.vk_projected``."""
         return (
+            self.Psi,
+            self.elements,
             int(self.membrane == "pointwise"),
             self.EA * self.element_length,
             self.bu,
@@ -248,26 +251,15 @@ class VonKarman:
     def energy(self, qf: np.ndarray) -> float:
         """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' h + h^2/2), h = v'^2/2
         (pointwise, or its element mean)."""
-        args = self._args()
-        return float(sum(eq.vk_element(de, *args)[0] for de in self._element_dofs(qf)))
+        return float(eq.vk_projected(*self._args(), np.asarray(qf, dtype=float))[0])
 
     def force(self, qf: np.ndarray) -> np.ndarray:
         """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
-        args = self._args()
-        ne = self.elements
-        fd = np.zeros(3 * ne + 3)
-        for e, de in enumerate(self._element_dofs(qf)):
-            fd[3 * e : 3 * e + 6] += eq.vk_element(de, *args)[1]
-        return self.Psi.T @ fd
+        return eq.vk_projected(*self._args(), np.asarray(qf, dtype=float))[1]
 
     def tangent(self, qf: np.ndarray) -> np.ndarray:
         """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
-        args = self._args()
-        ne = self.elements
-        Kd = np.zeros((3 * ne + 3, 3 * ne + 3))
-        for e, de in enumerate(self._element_dofs(qf)):
-            Kd[3 * e : 3 * e + 6, 3 * e : 3 * e + 6] += eq.vk_element_tangent(de, *args)
-        return self.Psi.T @ Kd @ self.Psi
+        return eq.vk_projected_tangent(*self._args(), np.asarray(qf, dtype=float))
 
     def energy_many(self, QF: np.ndarray) -> np.ndarray:
         """energy() for states QF, shape (T, m) -> (T,) [J]."""
