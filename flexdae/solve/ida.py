@@ -504,12 +504,15 @@ class _Watch:
         First the cheap upper bound sum_j max_i |W_ij| |q_j| >= max |W q| (one
         product; the exact check, which cost ~16 us per step on the 4-element
         Nodal rod, only where that bound is reached)."""
-        qf = y[self.cols]
-        if self.wmax @ np.abs(qf) <= self.bound:
+        if self.wmax @ np.abs(y[self.cols]) <= self.bound:
             return self.tripped
-        if not np.abs(self.W @ qf).max() <= self.bound:
+        if self.exceeds(y):
             self.tripped = self.stop = True
         return self.tripped
+
+    def exceeds(self, y) -> bool:
+        """The exact check: some |W q| above the bound, or not finite (no state change)."""
+        return not np.abs(self.W @ y[self.cols]).max() <= self.bound
 
     def worst_deflection(self, y) -> tuple[float, float]:
         """The largest nodal translation [m] of the body nearest its bound, and its length."""
@@ -616,7 +619,7 @@ def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, b
         if not r.success or watch.stop:
             break
         t.append([r.t]), y.append(r.y[None]), yp.append(r.yp[None])
-        if not np.abs(watch.W @ r.y[watch.cols]).max() <= watch.bound:
+        if watch.exceeds(r.y):
             diverged = True
             break
         if watch.progress is not None:
