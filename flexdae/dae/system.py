@@ -171,8 +171,8 @@ class System:
     def terms(self, t, q, v=None) -> StateTerms:
         """M, Phi_q, Q, gamma and Phi at one state (v = 0 if not given), from one
         evaluation of the equations (for the consistent initial values)."""
-        q = np.ascontiguousarray(np.asarray(q, float)[None, :])
-        v = np.zeros_like(q) if v is None else np.ascontiguousarray(np.asarray(v, float)[None, :])
+        q = _owned(np.asarray(q, float)[None, :])
+        v = np.zeros_like(q) if v is None else _owned(np.asarray(v, float)[None, :])
         M, P, Fq, gamma, phi, *_ = self._batch(t, q, v)
         return StateTerms(M[0], P[0], Fq[0], gamma[0], phi[0])
 
@@ -242,8 +242,7 @@ class System:
         (T, nc), ``drift_position``, ``drift_velocity`` (of the velocities as
         given), ``kinetic``, ``strain``, ``potential`` (T,) [J].
         """
-        Q = np.ascontiguousarray(Q, dtype=float)
-        V = np.ascontiguousarray(V, dtype=float)
+        Q, V = _owned(Q), _owned(V)
         M, P, Fq, gamma, phi, pv, strain, pot, _ = self._batch(t, Q, V, backend)
         n = self.nq
         drift_velocity = np.abs(pv).max(axis=1, initial=0.0)
@@ -268,8 +267,7 @@ class System:
         each (T,) [W], at many times (``flexdae.post.energy``)."""
         eq = self.equations(backend)
         A = self.arrays
-        Q = np.ascontiguousarray(Q, dtype=float)
-        V = np.ascontiguousarray(V, dtype=float)
+        Q, V = _owned(Q), _owned(V)
         _, _, _, Fg, Fb = A.inputs(np.asarray(t, float))
         Fvar = Fg - A.F_const[None, :]
         return eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
@@ -279,6 +277,16 @@ class System:
         Q, V = np.asarray(q, float)[None], np.asarray(v, float)[None]
         o = self.outputs_many(np.zeros(1), Q, V, backend="python")
         return {k: float(o[k][0]) for k in ("kinetic", "strain", "potential")}
+
+
+def _owned(X) -> np.ndarray:
+    """X as a writable, C-contiguous float array (a copy only where needed).
+
+    numba compiles one specialisation per argument type, and read-only or
+    strided arrays are other types: Results' arrays are read-only, so passing
+    them through would compile the equations a second time (about a minute
+    per entry point, measured in a fresh clone's test run)."""
+    return np.require(X, dtype=np.float64, requirements=("C", "W"))
 
 
 def _index1_solve(M, P, F, g) -> np.ndarray:

@@ -72,7 +72,7 @@ def energy_balance(results, model, *, rule: str = "simpson") -> dict:
     -------
     dict of ndarray, shape (T,) unless noted
         ``t`` [s]; ``kinetic``, ``strain``, ``potential`` [J] (potential of the
-        forces that have one, recomputed from q); ``work_drivers`` [J]: the
+        forces that have one; all three from ``results.energy``); ``work_drivers`` [J]: the
         work of the rheonomic constraints int lam^T Phi_t dt;
         ``work_drivers_by_joint``: dict joint name -> (T,) for the joints with
         Phi_t != 0; ``work_applied`` [J]: of the applied forces beyond their
@@ -107,11 +107,11 @@ def energy_balance(results, model, *, rule: str = "simpson") -> dict:
     T = t.size
     kinetic = np.asarray(results.energy["kinetic"], float)
     strain = np.asarray(results.energy["strain"], float)
+    potential = np.asarray(results.energy["potential"], float)
 
-    # forces with a potential V (gravity, constant global loads, springs): V, and the
-    # power of their velocity-dependent part (dampers); the others (time-dependent and
+    # forces with a potential V (gravity, constant global loads, springs): V (above), and
+    # the power of their velocity-dependent part (dampers); the others (time-dependent and
     # body-frame loads): their power Q . v; the bodies' elastic damping -v_f.D v_f
-    potential = system.outputs_many(t, Q, V)["potential"] if T else np.zeros(0)
     p_applied, p_damping = system.powers_many(t, Q, V) if T else (np.zeros(0), np.zeros(0))
 
     # rheonomic constraints: power lam^T Phi_t
