@@ -71,8 +71,11 @@ PARAMETERS = {
     "formulation": Parameter("ggl", "-", "DAE form: ggl (stabilized index 2) or index3"),
     "rtol": Parameter(1e-6, "-", "relative tolerance (atol scaled from it per variable type)"),
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
+    "beam_theory": Parameter(
+        "linear", "-", "elastic energy of the rod: linear (the paper), von-karman or exact"
+    ),
     "geometric_stiffening": Parameter(
-        False, "-", "von Karman axial strain in the rod (false: the paper's linear rod)"
+        False, "-", "synonym of beam_theory=von-karman (true), kept for older scripts"
     ),
 }
 
@@ -104,11 +107,13 @@ def build(**params) -> fd.Model:
         )
     load_node = p["elements"] // 4 + 1  # x = L/4: node 2 of the paper's 4-element mesh
     dof = {"load": f"{load_node}y"}
+    theory = beam_theory(p, "slider_crank")
     modes = fd.mode_set(
         beam,
         p["coords"],
         attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
         constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
+        rotations="coordinates" if theory == "exact" else "condensed",
     )
     # initial geometry: crank at crank_angle0, rod tip on the X axis
     a0, Lc = p["crank_angle0"], p["crank_length"]
@@ -133,7 +138,7 @@ def build(**params) -> fd.Model:
         fd.FlexibleBody(
             "rod",
             modes,
-            geometric_stiffening=p["geometric_stiffening"],
+            beam_theory=theory,
             position=crank_tip,
             angle=rod_angle,
         ),
@@ -146,6 +151,19 @@ def build(**params) -> fd.Model:
         fd.PointForce("load", ("rod", load_node), (0.0, -3 * ROD_MASS * GRAVITY)),
     )
     return model
+
+
+def beam_theory(p: dict, part: str) -> str:
+    """The rod's beam theory from ``beam_theory`` and its synonym ``geometric_stiffening``."""
+    theory = fd.errors.check_choice(part, "beam_theory", p["beam_theory"], fd.BEAM_THEORIES)
+    if p["geometric_stiffening"] and theory == "linear":
+        return "von-karman"
+    if p["geometric_stiffening"] and theory != "von-karman":
+        raise fd.InputError(
+            f"{part}: geometric_stiffening=true means beam_theory=von-karman, but "
+            f"beam_theory={theory} was set; set one of them"
+        )
+    return theory
 
 
 def _check_run_parameters(p: dict) -> None:

@@ -111,8 +111,11 @@ PARAMETERS = {
         "tip_x", "-", "DOF of the attachment modes ('tip_x': the tip's axial DOF)"
     ),
     "constraint_dof": Parameter("tip_x", "-", "DOF of the constraint modes ('tip_x': as above)"),
+    "beam_theory": Parameter(
+        "von-karman", "-", "elastic energy: von-karman (default), exact or linear"
+    ),
     "geometric_stiffening": Parameter(
-        True, "-", "von Karman axial strain (false: the linear model, unstable for Os > 1.86)"
+        True, "-", "false: the linear model (unstable for Os > 1.86), as beam_theory=linear"
     ),
     "t_end": Parameter(20.0, "s", "end time"),
     "dt_out": Parameter(0.01, "s", "output interval"),
@@ -291,19 +294,25 @@ def build(**params) -> fd.Model:
     )
     tip = beam.n_nodes
     dof = {"tip_x": f"{tip}x"}
+    theory = fd.errors.check_choice(
+        "spin_up_beam", "beam_theory", p["beam_theory"], fd.BEAM_THEORIES
+    )
+    if not p["geometric_stiffening"] and theory == "von-karman":
+        theory = "linear"  # the older switch: geometric_stiffening=false
     modes = fd.mode_set(
         beam,
         coordinate_set(p["coords"], p["axial_modes"], tip),
         reference="cantilever",
         attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
         constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
+        rotations="coordinates" if theory == "exact" else "condensed",
     )
     model = fd.Model("spin_up_beam")
     model.add(
         fd.FlexibleBody(
             "beam",
             modes,
-            geometric_stiffening=p["geometric_stiffening"],
+            beam_theory=theory,
             position=(HUB_RADIUS, 0.0),
         ),
         fd.Revolute("hub", ("beam", 1), ground=(HUB_RADIUS, 0.0)),

@@ -25,6 +25,7 @@ from flexdae.mbs.constraints import Driver, Motion, Prismatic, Revolute, Weld
 from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
 from flexdae.mbs.model import Model
 from flexdae.modes.sets import ModeSet, craig_bampton, mode_set
+from flexdae.modes.stiffening import THEORIES as BEAM_THEORIES
 from flexdae.post.results import Results, Status
 from flexdae.solve import ida as _ida
 
@@ -41,6 +42,7 @@ def simulate(model, t_end, *args, **options):
 
 
 __all__ = [
+    "BEAM_THEORIES",
     "Beam",
     "ConstraintError",
     "Damping",

@@ -46,8 +46,9 @@ def fd_jacobian(system: System, formulation: str, t, y, yp, cj, h=1e-5) -> np.nd
     return J
 
 
-def random_state(model: fd.Model, system: System, formulation: str, seed: int):
-    """A random state near the model's pose: frame coordinates +- 0.1, elastic +- 0.01."""
+def random_state(model: fd.Model, system: System, formulation: str, seed: int, elastic=0.1):
+    """A random state near the model's pose: frame coordinates +- 0.1, elastic +- 0.1
+    ``elastic``."""
     rng = np.random.default_rng(seed)
     L = system.layout
     n = L.size(formulation)
@@ -56,25 +57,33 @@ def random_state(model: fd.Model, system: System, formulation: str, seed: int):
     q0, _ = model.initial_coordinates()
     q = q0 + 0.1 * rng.normal(size=system.nq)
     for s in system.sl:
-        q[s.start + 3 : s.stop] *= 0.1
+        q[s.start + 3 : s.stop] *= elastic
     y[L.q()] = q
     cj = float(10 ** rng.uniform(1, 3))
     return y, yp, cj
 
 
-def assert_jacobian_matches(model: fd.Model, formulation: str, seed: int = 1, t: float = 0.0137):
+def assert_jacobian_matches(
+    model: fd.Model,
+    formulation: str,
+    seed: int = 1,
+    t: float = 0.0137,
+    elastic: float = 0.1,
+    h: float = 1e-5,
+    rtol: float = RTOL,
+):
     system = System(model)
-    y, yp, cj = random_state(model, system, formulation, seed)
+    y, yp, cj = random_state(model, system, formulation, seed, elastic)
     n = y.size
     Ja = np.zeros((n, n))
     system.make_jacobian(formulation)(t, y, yp, np.zeros(n), cj, Ja)
-    Jn = fd_jacobian(system, formulation, t, y, yp, cj)
+    Jn = fd_jacobian(system, formulation, t, y, yp, cj, h=h)
     # entry-wise relative, with a floor of 1e-8 of the largest entry for the
     # entries that are zero or cancel (e.g. the inner differences of the
     # translational spring-damper, forces.py, are good to ~1e-9 of its scale)
     atol = 1e-8 * np.abs(Jn).max()
     err = np.abs(Ja - Jn)
-    bad = np.argwhere(err > RTOL * np.abs(Jn) + atol)
+    bad = np.argwhere(err > rtol * np.abs(Jn) + atol)
     if bad.size:
         names = system.layout.state_names(formulation)
         lines = [
@@ -101,6 +110,30 @@ SOFT_E = 2.0e5  # Pa (see module docstring)
 def test_slider_crank_jacobian(coords, mass, formulation):
     model = slider_crank.build(coords=coords, mass=mass, youngs_modulus=SOFT_E)
     assert_jacobian_matches(model, formulation)
+
+
+@pytest.mark.parametrize("formulation", ["index3", "ggl"])
+@pytest.mark.parametrize(
+    "coords, mass",
+    [("Nodal", "consistent"), ("Nodal", "lumped"), ("2N1C(5x)2F", "consistent")],
+)
+def test_exact_beam_jacobian(coords, mass, formulation):
+    """The geometrically exact rod at strongly deformed states (nodal coordinates +- 0.05:
+    sections turned by up to ~0.15 rad relative to their chords); the lumped
+    Nodal set with its rotations as coordinates exercises the velocity-level rows of the
+    coordinates without inertia (``equations.massless_rows``, whose q-derivative is a
+    central difference of element tangents: good to ~1e-10)."""
+    model = slider_crank.build(
+        coords=coords, mass=mass, youngs_modulus=SOFT_E, beam_theory="exact", elements=4
+    )
+    if coords == "Nodal":
+        assert_jacobian_matches(model, formulation, elastic=0.5)
+    else:
+        # modal coordinates move nodes by up to 214 m per unit (the F shapes of mass-
+        # normalised modes): 0.01 keeps the state physical (centimetres), and the
+        # differences need a step of 1e-7 (their error falls as h^2: 7e-4 at 1e-5,
+        # 7e-6 at 1e-6, 2.5e-7 at 1e-7, up to 1.2e-6 on single entries; measured)
+        assert_jacobian_matches(model, formulation, elastic=0.01, h=1e-7, rtol=1e-5)
 
 
 def forces_model() -> fd.Model:

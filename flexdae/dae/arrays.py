@@ -24,7 +24,7 @@ import numpy as np
 from flexdae.dae import equations as eq
 from flexdae.mbs.forces import _ConstantPointForce, _Gravity, _PointForce, _SpringDamper, _Torsional
 from flexdae.mbs.model import StateLayout
-from flexdae.modes.stiffening import GAUSS_W, GAUSS_XI, VonKarman, slope_matrices
+from flexdae.modes.stiffening import GAUSS_W, BeamEnergy
 
 
 def pack(fields: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -177,6 +177,16 @@ class Assembled:
         return f, df, ddf, Fg, Fb
 
 
+def massless(body) -> np.ndarray:
+    """1 for each elastic coordinate of ``body`` without inertia (a zero row of M_ff:
+    the lumped-mass rotations of ``mode_set(beam, "Nodal", rotations="coordinates")``),
+    0 otherwise, shape (m,)."""
+    Mff = np.asarray(body.inv.M_ff, float)
+    if Mff.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    return (np.abs(Mff).max(axis=1) == 0).astype(np.int64)
+
+
 def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     """Pack a model (its bodies, resolved constraints and resolved forces).
 
@@ -287,32 +297,33 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.T_K] = _reals([s[2] for s in torsions])
     F[eq.T_C] = _reals([s[3] for s in torsions])
     F[eq.T_A0] = _reals([s[4] for s in torsions])
-    bu_all, bv_all, psi_all, poff = [], [], [], 0
+    bu_all, bv_all, psi_all, ke_all, poff = [], [], [], [], 0
     for i, b in enumerate(bodies):
-        vk = getattr(b, "stiffening", None)
-        if not isinstance(vk, VonKarman):
+        en = getattr(b, "stiffening", None)
+        if not isinstance(en, BeamEnergy):
             continue
-        beam = b.modes.beam
-        bu, bv = slope_matrices(GAUSS_XI, beam.element_length)
-        pointwise = int(vk.membrane == "pointwise")
-        vks.append((i, beam.elements, pointwise, poff, vk.EA * beam.element_length))
+        kind, pointwise, eale, bu, bv, _gw, le, ke = en.element_data()
+        vks.append((i, en.elements, pointwise, poff, eale, kind, le))
         bu_all.append(bu.ravel())
         bv_all.append(bv.ravel())
-        psi_all.append(np.ascontiguousarray(b.modes.Psi, float).ravel())
-        poff += b.modes.Psi.size
+        ke_all.append(ke.ravel())
+        psi_all.append(en.Psi.ravel())
+        poff += en.Psi.size
     F[eq.V_BODY] = _ints([v[0] for v in vks])
     F[eq.V_NE] = _ints([v[1] for v in vks])
     F[eq.V_POINTWISE] = _ints([v[2] for v in vks])
     F[eq.V_POFF] = _ints([v[3] for v in vks])
     F[eq.V_EALE] = _reals([v[4] for v in vks])
+    F[eq.V_KIND] = _ints([v[5] for v in vks])
+    F[eq.V_LE] = _reals([v[6] for v in vks])
     F[eq.V_BU] = _reals(np.concatenate([np.zeros(0)] + bu_all))
     F[eq.V_BV] = _reals(np.concatenate([np.zeros(0)] + bv_all))
+    F[eq.V_KE] = _reals(np.concatenate([np.zeros(0)] + ke_all))
     F[eq.V_GW] = _reals(GAUSS_W)
     F[eq.V_PSI] = _reals(np.concatenate([np.zeros(0)] + psi_all))
+    F[eq.F_MASSLESS] = _ints(np.concatenate([np.zeros(0, int)] + [massless(b) for b in bodies]))
     nc = layout.nc
-    F[eq.HEAD] = _ints(
-        [layout.nq, nc, nb, npt, len(coords), len(springs), len(torsions), len(vks)]
-    )
+    F[eq.HEAD] = _ints([layout.nq, nc, nb, npt, len(coords), len(springs), len(torsions), len(vks)])
     I, R, Z = pack(F)
     Fc = np.zeros(npt, dtype=complex)
     for k, v in F_const.items():

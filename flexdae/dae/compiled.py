@@ -32,6 +32,10 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 
 _NAME = "flexdae.dae._equations_jit"
 ENTRY_POINTS = ("residual", "jacobian", "outputs", "powers")
+# compiled once and called, not inlined: the beam elements and the massless rows
+# are used at several places of every entry point, and inlining each copy took the
+# compile from ~2 to ~5 minutes (measured 2026-12-16); a call costs nanoseconds
+CALLED = ("nl_element", "nl_element_tangent", "massless_rows")
 
 
 def _build():
@@ -42,7 +46,7 @@ def _build():
     exec(compile(source, equations.__file__, "exec"), mod.__dict__)  # noqa: S102
     for name, fn in list(mod.__dict__.items()):
         if isinstance(fn, types.FunctionType) and fn.__code__.co_filename == equations.__file__:
-            inline = "never" if name in ENTRY_POINTS else "always"
+            inline = "never" if name in ENTRY_POINTS + CALLED else "always"
             setattr(mod, name, numba.njit(cache=True, nogil=True, inline=inline)(fn))
     return mod
 

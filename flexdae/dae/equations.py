@@ -33,7 +33,8 @@ eq. 12), per body with invariants m, c0, J0, C, c_sq, b0, G, M_ff (see
     Q_t = -2 w (c_sq + M_ff q_f).v_f
     Q_f = w^2 (c_sq + M_ff q_f) - 2 w G v_f - K q_f - D v_f - f_nl(q_f)
 
-f_nl is the nonlinear elastic force beyond K q_f (von Karman: ``vk_*``).
+f_nl is the nonlinear elastic force beyond K q_f of the body's beam theory
+(``nl_*``: von Karman ``vk_element`` or geometrically exact ``cr_element``).
 
 Joints, drivers and applied loads act through *primitives*: material points
 r_k = R_b + A_b (s0_k + E_k q_f) (joint points, load points, mass centres
@@ -50,6 +51,11 @@ The DAE (``residual``; Gear, Gupta & Leimkuhler 1985 for GGL):
     M(q) v' + Phi_q^T lam - Q      = 0
     Phi(q, t)                      = 0
     (GGL) Phi_q v + Phi_t          = 0
+
+Elastic coordinates without inertia (the lumped-mass nodal rotations kept as
+coordinates) have a zero row of M: their dynamic row is the static
+f_j(q) = 0, and their kinematic row is its rate (K_t v)_j = 0 instead of
+q_j' - v_j (``massless_rows``), so that q_j and v_j are index-1 algebraic.
 """
 
 from __future__ import annotations
@@ -90,7 +96,7 @@ T_B = 29  # ints (ntorsion): q index of theta_b, or -1 for the ground
 T_K = 30  # reals (ntorsion) [N m/rad]
 T_C = 31  # reals (ntorsion) [N m s/rad]
 T_A0 = 32  # reals (ntorsion) [rad]
-V_BODY = 33  # ints (nvk): body of each von Karman energy
+V_BODY = 33  # ints (nvk): body of each nonlinear beam energy (von Karman or exact)
 V_NE = 34  # ints (nvk): elements
 V_POINTWISE = 35  # ints (nvk): 1 membrane strain point by point, 0 its element mean
 V_POFF = 36  # ints (nvk): offset of Psi (ndof x m, row-major) in V_PSI
@@ -99,7 +105,11 @@ V_BU = 38  # reals (nvk * ng * 6): u' per unit element DOF at the Gauss points [
 V_BV = 39  # reals (nvk * ng * 6): v' per unit element DOF [-, 1/m]
 V_GW = 40  # reals (ng): Gauss weights on [0, 1]
 V_PSI = 41  # reals: the bodies' bases
-N_FIELDS = 42
+V_KIND = 42  # ints (nvk): VON_KARMAN or EXACT
+V_LE = 43  # reals (nvk): element length [m]
+V_KE = 44  # reals (nvk * 36): the linear element stiffness (u1 v1 r1 u2 v2 r2)
+F_MASSLESS = 45  # ints (m_tot): 1 for an elastic coordinate without inertia (``massless_rows``)
+N_FIELDS = 46
 
 
 # -- packed-array access ------------------------------------------------------------
@@ -396,7 +406,7 @@ def body_forces(I, R, Z, q, v):
     for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
         s, m = qs[b], ms[b]
-        energy, fnl = vk_force(I, R, i, q[s + 3 : s + 3 + m])
+        energy, fnl = nl_force(I, R, i, q[s + 3 : s + 3 + m])
         for j in range(m):
             F[s + 3 + j] -= fnl[j]
     return F
@@ -462,7 +472,7 @@ def body_jacobians(I, R, Z, q, v, a):
     for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
         s, m = qs[b], ms[b]
-        Kt = vk_tangent(I, R, i, q[s + 3 : s + 3 + m])
+        Kt = nl_tangent(I, R, i, q[s + 3 : s + 3 + m])
         for j in range(m):
             for k in range(m):
                 Jx[s + 3 + j, s + 3 + k] += Kt[j, k]
@@ -481,27 +491,12 @@ def strain_energy(I, R, q):
             U += 0.5 * Kq[j] * qf[j]
     for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
-        energy, f = vk_force(I, R, i, q[qs[b] + 3 : qs[b] + 3 + ms[b]])
+        energy, f = nl_force(I, R, i, q[qs[b] + 3 : qs[b] + 3 + ms[b]])
         U += energy
     return U
 
 
-# -- von Karman energy of a beam body on its basis -------------------------------------
-def vk_data(I, R, i):
-    """Basis Psi (ndof, m), element count, pointwise flag, EA Le, bu and bv (ng, 6), Gauss
-    weights (ng,) of von Karman energy i."""
-    b = ivec(I, V_BODY)[i]
-    m = ivec(I, B_M)[b]
-    ne = ivec(I, V_NE)[i]
-    gw = rvec(I, R, V_GW)
-    ng = gw.size
-    o = ivec(I, V_POFF)[i]
-    Psi = rvec(I, R, V_PSI)[o : o + (3 * ne + 3) * m].reshape((3 * ne + 3, m))
-    bu = rvec(I, R, V_BU)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
-    bv = rvec(I, R, V_BV)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
-    return Psi, ne, ivec(I, V_POINTWISE)[i], rvec(I, R, V_EALE)[i], bu, bv, gw
-
-
+# -- von Karman energy of one element ------------------------------------------------
 def vk_element(de, pointwise, eale, bu, bv, gw):
     """Von Karman energy beyond the linear one of one element and its gradient.
 
@@ -581,44 +576,265 @@ def vk_element_tangent(de, pointwise, eale, bu, bv, gw):
     return k
 
 
-def vk_projected(Psi, ne, pointwise, eale, bu, bv, gw, qf):
-    """Energy and force (m,) of a von Karman beam on the basis Psi (ndof, m) at the
-    elastic coordinates qf (m,): evaluated element by element on the full mesh at
+# -- nonlinear elastic energies of beam bodies on their bases ----------------------------
+# The energy of a beam body beyond 1/2 q_f.K q_f (field V_KIND): von Karman's
+# moderate-rotation strain, or the geometrically exact (co-rotational) one.
+VON_KARMAN = 0
+EXACT = 1
+
+
+def nl_data(I, R, i):
+    """Basis Psi (ndof, m), element count and the element data ``ed`` of nonlinear
+    energy i: (kind, pointwise flag, EA Le, bu and bv (ng, 6), Gauss weights (ng,),
+    element length Le, linear element stiffness ke (6, 6))."""
+    b = ivec(I, V_BODY)[i]
+    m = ivec(I, B_M)[b]
+    ne = ivec(I, V_NE)[i]
+    gw = rvec(I, R, V_GW)
+    ng = gw.size
+    o = ivec(I, V_POFF)[i]
+    Psi = rvec(I, R, V_PSI)[o : o + (3 * ne + 3) * m].reshape((3 * ne + 3, m))
+    bu = rvec(I, R, V_BU)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
+    bv = rvec(I, R, V_BV)[i * ng * 6 : (i + 1) * ng * 6].reshape((ng, 6))
+    ke = rvec(I, R, V_KE)[36 * i : 36 * i + 36].reshape((6, 6))
+    kind, pointwise = ivec(I, V_KIND)[i], ivec(I, V_POINTWISE)[i]
+    ed = (kind, pointwise, rvec(I, R, V_EALE)[i], bu, bv, gw, rvec(I, R, V_LE)[i], ke)
+    return Psi, ne, ed
+
+
+def cr_local(de, le):
+    """Chord and local deformations of a co-rotational element.
+
+    de (6,): u, v, r of both nodes in the body frame, the element lying from
+    (x1, 0) to (x1 + le, 0) undeformed. Returns the chord length l, its
+    direction cos, sin (c, s), the elongation ul = l - le (as (l^2 - le^2) /
+    (l + le), free of cancellation at small strain) and the sections' rotations
+    relative to the chord t1, t2 (wrapped to (-pi, pi]: a node may turn any
+    number of times, its element's bending stays below half a turn)."""
+    du = de[3] - de[0]
+    dy = de[4] - de[1]
+    dx = le + du
+    ln = np.sqrt(dx * dx + dy * dy)
+    c = dx / ln
+    s = dy / ln
+    ul = ((2 * le + du) * du + dy * dy) / (ln + le)
+    t1 = np.arctan2(np.sin(de[2]) * c - np.cos(de[2]) * s, np.cos(de[2]) * c + np.sin(de[2]) * s)
+    t2 = np.arctan2(np.sin(de[5]) * c - np.cos(de[5]) * s, np.cos(de[5]) * c + np.sin(de[5]) * s)
+    return ln, c, s, ul, t1, t2
+
+
+def cr_element(de, le, ke):
+    """Geometrically exact energy beyond the linear one of one element, its gradient and
+    its Hessian.
+
+    Co-rotational Euler-Bernoulli element (Crisfield, *Non-linear Finite Element
+    Analysis of Solids and Structures*, vol. 1, 1991, sec. 7.2-7.4; Battini &
+    Pacoste 2002): the element's rigid motion is removed exactly by its chord,
+    and a shallow-arch element acts on what is left: with the section rotations
+    t1, t2 relative to the chord and the local cubic deflection they define, the
+    membrane strain is the element mean
+
+        eps = ul / le + (2 t1^2 - t1 t2 + 2 t2^2) / 30      (= ul/le + mean w'^2/2)
+        U = EA le eps^2 / 2 + EI/le (2 t1^2 + 2 t1 t2 + 2 t2^2),
+
+    valid for displacements and rotations of any size with small strains; the
+    t^2 term carries the axial force's stiffening of bending inside the element
+    (without it, the plain linear local element, the slider-crank's rod on 8
+    elements was 2.0 % off a converged solution instead of 0.x %; measured
+    2026-12-16) and is the element mean, which does not lock. With the local
+    forces N = EA eps, M1 = dU/dt1, M2 = dU/dt2, r = dl/dde = (-c, -s, 0, c, s, 0)
+    and z = (s, -c, 0, -s, c, 0) (l dbeta/dde), b_k = e_{3k} - z / l (dt_k/dde):
+
+        f = N r + M1 b1 + M2 b2
+        K = B^T k_l B + N z z^T / l + (M1 + M2) (r z^T + z r^T) / l^2
+
+    k_l the local Hessian in (ul, t1, t2). ke is the linear element's stiffness
+    (EA/le = ke[0, 0], 4 EI/le = ke[2, 2], 2 EI/le = ke[2, 5]); returned are U -
+    de.ke.de/2, f - ke de and K - ke (the linear part is the body's K). Returns
+    energy, f (6,), K (6, 6)."""
+    ka, kb, kc = ke[0, 0], ke[2, 2], ke[2, 5]
+    ln, c, s, ul, t1, t2 = cr_local(de, le)
+    ea_le = ka * le * le  # EA le
+    g1 = (4 * t1 - t2) / 30  # d eps / d t1
+    g2 = (4 * t2 - t1) / 30
+    eps = ul / le + (2 * t1 * t1 - t1 * t2 + 2 * t2 * t2) / 30
+    N = ka * le * eps  # EA eps
+    M1 = kb * t1 + kc * t2 + N * le * g1
+    M2 = kc * t1 + kb * t2 + N * le * g2
+    # local Hessian in (ul, t1, t2)
+    kl = np.empty((3, 3))
+    kl[0, 0] = ka
+    kl[0, 1] = kl[1, 0] = ka * le * g1
+    kl[0, 2] = kl[2, 0] = ka * le * g2
+    kl[1, 1] = kb + ea_le * g1 * g1 + N * le * 4 / 30
+    kl[2, 2] = kb + ea_le * g2 * g2 + N * le * 4 / 30
+    kl[1, 2] = kl[2, 1] = kc + ea_le * g1 * g2 - N * le / 30
+    r = np.array([-c, -s, 0.0, c, s, 0.0])
+    z = np.array([s, -c, 0.0, -s, c, 0.0])
+    B = np.empty((3, 6))
+    for j in range(6):
+        B[0, j] = r[j]
+        B[1, j] = -z[j] / ln
+        B[2, j] = -z[j] / ln
+    B[1, 2] += 1.0
+    B[2, 5] += 1.0
+    kde = ke @ de
+    energy = 0.5 * ea_le * eps * eps + 0.5 * kb * (t1 * t1 + t2 * t2) + kc * t1 * t2
+    for j in range(6):
+        energy -= 0.5 * de[j] * kde[j]
+    f = N * B[0] + M1 * B[1] + M2 * B[2] - kde
+    KB = kl @ B
+    K = np.empty((6, 6))
+    g = (M1 + M2) / (ln * ln)
+    for i in range(6):
+        for j in range(6):
+            acc = 0.0
+            for a in range(3):
+                acc += B[a, i] * KB[a, j]
+            K[i, j] = acc + N * z[i] * z[j] / ln + g * (r[i] * z[j] + z[i] * r[j]) - ke[i, j]
+    return energy, f, K
+
+
+def nl_element(de, ed):
+    """Energy beyond the linear one and its gradient (6,) of one element (``ed`` from
+    ``nl_data``): von Karman (``vk_element``) or exact (``cr_element``)."""
+    kind, pointwise, eale, bu, bv, gw, le, ke = ed
+    if kind == EXACT:
+        energy, f, K = cr_element(de, le, ke)
+        return energy, f
+    return vk_element(de, pointwise, eale, bu, bv, gw)
+
+
+def nl_element_tangent(de, ed):
+    """d f / d de of ``nl_element``, (6, 6), symmetric."""
+    kind, pointwise, eale, bu, bv, gw, le, ke = ed
+    if kind == EXACT:
+        return cr_element(de, le, ke)[2]
+    return vk_element_tangent(de, pointwise, eale, bu, bv, gw)
+
+
+def nl_projected(Psi, ne, ed, qf):
+    """Energy and force (m,) of a nonlinear beam energy on the basis Psi (ndof, m) at
+    the elastic coordinates qf (m,): evaluated element by element on the full mesh at
     d = Psi q_f and projected, f = Psi^T f_d (a Ritz projection)."""
     d = Psi @ np.ascontiguousarray(qf)
     fd = np.zeros(3 * ne + 3)
     energy = 0.0
     for el in range(ne):
-        ee, fe = vk_element(d[3 * el : 3 * el + 6].copy(), pointwise, eale, bu, bv, gw)
+        ee, fe = nl_element(d[3 * el : 3 * el + 6].copy(), ed)
         energy += ee
         for j in range(6):
             fd[3 * el + j] += fe[j]
     return energy, Psi.T @ fd
 
 
-def vk_projected_tangent(Psi, ne, pointwise, eale, bu, bv, gw, qf):
-    """d force / d q_f of ``vk_projected``, (m, m): Psi^T K_d Psi."""
+def nl_projected_tangent(Psi, ne, ed, qf):
+    """d force / d q_f of ``nl_projected``, (m, m): Psi^T K_d Psi."""
     d = Psi @ np.ascontiguousarray(qf)
     ndof = 3 * ne + 3
     Kd = np.zeros((ndof, ndof))
     for el in range(ne):
-        ke = vk_element_tangent(d[3 * el : 3 * el + 6].copy(), pointwise, eale, bu, bv, gw)
+        ke = nl_element_tangent(d[3 * el : 3 * el + 6].copy(), ed)
         for r in range(6):
             for c in range(6):
                 Kd[3 * el + r, 3 * el + c] += ke[r, c]
     return Psi.T @ (Kd @ Psi)
 
 
-def vk_force(I, R, i, qf):
-    """Energy and force (m,) of the model's von Karman energy i (``vk_projected``)."""
-    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
-    return vk_projected(Psi, ne, pointwise, eale, bu, bv, gw, qf)
+RATE_STEP = 1e-5  # central-difference step of ``nl_projected_rate``, relative to Le
 
 
-def vk_tangent(I, R, i, qf):
-    """d force / d q_f of the model's von Karman energy i, (m, m)."""
-    Psi, ne, pointwise, eale, bu, bv, gw = vk_data(I, R, i)
-    return vk_projected_tangent(Psi, ne, pointwise, eale, bu, bv, gw, qf)
+def nl_projected_rate(Psi, ne, ed, qf, vf):
+    """The rate K_t(q_f) v_f (m,) of the nonlinear force and its derivative d/dq_f
+    (m, m), for the rows of coordinates without inertia (``massless_rows``).
+
+    The derivative is the third derivative of the energy contracted with v_f;
+    it is symmetric, so sum_j T_ijk w_j = d/de K_t(d + e w) at e = 0: per element
+    one central difference of the element tangent along w_e = (Psi v_f)_e, with
+    a step of ``RATE_STEP`` element lengths (translations / Le and rotations
+    alike): relative error ~1e-10."""
+    d = Psi @ np.ascontiguousarray(qf)
+    w = Psi @ np.ascontiguousarray(vf)
+    le = ed[6]
+    ndof = 3 * ne + 3
+    rate = np.zeros(ndof)
+    Dd = np.zeros((ndof, ndof))
+    for el in range(ne):
+        de = d[3 * el : 3 * el + 6].copy()
+        we = w[3 * el : 3 * el + 6].copy()
+        ke = nl_element_tangent(de, ed)
+        size = 0.0
+        for j in range(6):
+            rate[3 * el + j] += ke[j] @ we
+            size = max(size, abs(we[j]) if j % 3 == 2 else abs(we[j]) / le)
+        if size == 0.0:
+            continue
+        h = RATE_STEP / size
+        kp = nl_element_tangent(de + h * we, ed)
+        km = nl_element_tangent(de - h * we, ed)
+        for r in range(6):
+            for c in range(6):
+                Dd[3 * el + r, 3 * el + c] += (kp[r, c] - km[r, c]) / (2 * h)
+    return Psi.T @ rate, Psi.T @ (Dd @ Psi)
+
+
+def nl_force(I, R, i, qf):
+    """Energy and force (m,) of the model's nonlinear energy i (``nl_projected``)."""
+    Psi, ne, ed = nl_data(I, R, i)
+    return nl_projected(Psi, ne, ed, qf)
+
+
+def nl_tangent(I, R, i, qf):
+    """d force / d q_f of the model's nonlinear energy i, (m, m)."""
+    Psi, ne, ed = nl_data(I, R, i)
+    return nl_projected_tangent(Psi, ne, ed, qf)
+
+
+def massless_rows(I, R, q, v, out, jac):
+    """The equations of the elastic coordinates without inertia (lumped-mass rotations
+    kept as coordinates, field F_MASSLESS), at velocity level.
+
+    Such a coordinate has a zero row and column of M, so its equation of motion is
+    the static f_j(q) = 0 (the residual's dynamic row). Its kinematic row q_j' =
+    v_j is replaced by the rate of that equation, (K_t(q) v)_j = 0: both q_j and
+    v_j are then index-1 algebraic variables (q_j' appears nowhere), solved from
+    nonsingular blocks of the tangent. ``out`` (nq,) receives the rows' values at
+    those coordinates (the others untouched); with ``jac`` (a tuple of (nq, nq)
+    arrays: d/dq, d/dv) their derivatives."""
+    qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
+    ml = ivec(I, F_MASSLESS)
+    nvk = sizes(I)[7]
+    vb = ivec(I, V_BODY)
+    Jq, Jv = jac
+    for b in range(qs.size):
+        s, m, f0 = qs[b], ms[b], foff[b]
+        if m == 0:
+            continue
+        any_ml = False
+        for j in range(m):
+            if ml[f0 + j]:
+                any_ml = True
+        if not any_ml:
+            continue
+        qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
+        K = body_matrix(I, R, M_K, b)
+        rate = matvec(K, vf)
+        Kt = K.copy()
+        Dq = np.zeros((m, m))
+        for i in range(nvk):
+            if vb[i] == b:
+                Psi, ne, ed = nl_data(I, R, i)
+                r_i, D_i = nl_projected_rate(Psi, ne, ed, qf, vf)
+                Kt += nl_projected_tangent(Psi, ne, ed, qf)
+                rate += r_i
+                Dq += D_i
+        for j in range(m):
+            if ml[f0 + j]:
+                out[s + 3 + j] = rate[j]
+                if Jq.shape[0] > 0:
+                    for k in range(m):
+                        Jq[s + 3 + j, s + 3 + k] = Dq[j, k]
+                        Jv[s + 3 + j, s + 3 + k] = Kt[j, k]
 
 
 # -- applied forces -------------------------------------------------------------------
@@ -777,6 +993,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         for i in range(nq):
             out[t, i] = YP[t, i] - v[i]
             out[t, nq + i] = Ma[i] + g[i] - F[i]
+        massless_rows(I, R, q, v, out[t], (np.zeros((0, 0)), np.zeros((0, 0))))
         for i in range(nc):
             out[t, 2 * nq + i] = phi[i] - cc[i] - f[t, i]
         if ggl:
@@ -826,6 +1043,26 @@ def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
         for j in range(nc):
             JJ[nq + i, 2 * nq + j] = P[j, i]
             JJ[2 * nq + j, i] = P[j, i]
+    # coordinates without inertia: velocity-level rows instead of q' = v
+    ml, qs_, foff = ivec(I, F_MASSLESS), ivec(I, B_QS), ivec(I, B_FOFF)
+    for b in range(qs_.size):
+        for j in range(ivec(I, B_M)[b]):
+            if ml[foff[b] + j]:
+                i = qs_[b] + 3 + j
+                JJ[i, i] = 0.0
+                JJ[i, nq + i] = 0.0
+    Jq_ml = np.zeros((nq, nq))
+    Jv_ml = np.zeros((nq, nq))
+    rows = np.zeros(nq)
+    massless_rows(I, R, q, v, rows, (Jq_ml, Jv_ml))
+    for b in range(qs_.size):
+        s = qs_[b]
+        for j in range(ivec(I, B_M)[b]):
+            if ml[foff[b] + j]:
+                i = s + 3 + j
+                for k in range(ivec(I, B_M)[b]):
+                    JJ[i, s + 3 + k] = Jq_ml[i, s + 3 + k]
+                    JJ[i, nq + s + 3 + k] = Jv_ml[i, s + 3 + k]
     if ggl:
         Wm, wm = split_weights(I, R, y[2 * nq + nc : 2 * nq + 2 * nc])
         Hm = np.zeros((nq, nq))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexdae.errors import ConstraintError, InitialConditionError, InputError
+from flexdae.errors import ConstraintError, InitialConditionError, InputError, ModelError
 
 ELASTIC_STARTS = ("undeformed", "quasi-static")
 
@@ -109,8 +109,43 @@ def consistent_state(system, t0, q0, v0, *, elastic="undeformed", tol=1e-12, max
     v = project_velocities(system, q, np.asarray(v0, float), t0)
     if elastic == "quasi-static":
         q, v = _quasi_static(system, t0, q, v, tol=tol, max_iter=max_iter)
+    if system.massless.size:
+        q, v = _massless_consistent(system, t0, q, v, tol=tol, max_iter=max_iter)
     a, lam = system.index1(t0, q, v)
     return q, v, a, lam
+
+
+def _massless_consistent(system, t0, q, v, *, tol, max_iter):
+    """The coordinates without inertia (``equations.massless_rows``) on their static
+    equations f_r(q) = 0 (Newton in q_r with the elastic tangent, the other
+    coordinates held) and their velocities on (K_t v)_r = 0."""
+    r = system.massless
+    P = system.phi_q(q)
+    if np.abs(P[:, r]).max(initial=0.0) > 0:
+        names = [system.layout.coord_names[i] for i in r if np.abs(P[:, i]).max() > 0]
+        raise ModelError(
+            f"constraints act on coordinates without inertia ({', '.join(names[:4])}): "
+            "joints and drivers may use the nodes' translations, not the massless "
+            "rotations of a lumped-mass body; use mass='consistent'"
+        )
+    q = q.copy()
+    for _ in range(max_iter):
+        F = system.applied(t0, q, np.zeros_like(q))[r]
+        Kt = system.elastic_tangent(q)[np.ix_(r, r)]
+        dq = np.linalg.solve(Kt, F)  # F = -(K q + f_nl)_r, d F / d q_r = -K_t
+        q[r] += dq
+        if np.abs(dq).max() <= tol * max(1.0, float(np.abs(q[r]).max())):
+            break
+    else:
+        raise InitialConditionError(
+            f"the rotations without inertia did not reach their static equilibrium in "
+            f"{max_iter} Newton steps at t = {t0:g} (last change {np.abs(dq).max():.3e} rad)"
+        )
+    v = v.copy()
+    _, _, Jv = system.massless_rows(q, v)
+    v[r] = 0.0
+    v[r] = np.linalg.solve(Jv[np.ix_(r, r)], -(Jv[r] @ v))
+    return q, v
 
 
 def _quasi_static(system, t0, q, v, *, tol, max_iter):

@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flexdae.dae import equations
-from flexdae.dae.arrays import assemble
+from flexdae.dae.arrays import assemble, massless
 from flexdae.errors import InputError
 from flexdae.mbs.model import Model, StateLayout
 
@@ -77,6 +77,10 @@ class System:
         self.nq, self.nc = self.layout.nq, self.layout.nc
         self.arrays = assemble(model, self.layout, self.constraints, self.forces)
         self.backend_used: dict = {}
+        # coordinates without inertia (equations.massless_rows) and the others
+        ml = [s.start + 3 + np.flatnonzero(massless(b)) for s, b in zip(self.sl, model.bodies)]
+        self.massless = np.concatenate([np.zeros(0, int)] + ml).astype(int)
+        self.inertial = np.setdiff1d(np.arange(self.nq), self.massless)
 
     # -- backends -------------------------------------------------------------------
     @staticmethod
@@ -223,8 +227,39 @@ class System:
         lam : ndarray, shape (nc,)
         """
         st = self.terms(t, q, v)
-        sol = _index1_solve(st.mass[None], st.phi_q[None], st.applied[None], st.gamma[None])
-        return sol[0, : self.nq], sol[0, self.nq :]
+        k = self.inertial
+        sol = _index1_solve(
+            st.mass[None][:, k][:, :, k],
+            st.phi_q[None][:, :, k],
+            st.applied[None][:, k],
+            st.gamma[None],
+        )
+        a = np.zeros(self.nq)
+        a[k] = sol[0, : k.size]
+        if self.massless.size:
+            a = self._massless_accelerations(q, v, a)
+        return a, sol[0, k.size :]
+
+    def massless_rows(self, q, v):
+        """The velocity-level rows of the coordinates without inertia,
+        (K_t v)_r (nq,: zero elsewhere), and their derivatives d/dq, d/dv (nq, nq)
+        (``equations.massless_rows``; plain Python: for single states)."""
+        A = self.arrays
+        out = np.zeros(self.nq)
+        Jq, Jv = np.zeros((self.nq, self.nq)), np.zeros((self.nq, self.nq))
+        q, v = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float)
+        equations.massless_rows(A.I, A.R, q, v, out, (Jq, Jv))
+        return out, Jq, Jv
+
+    def _massless_accelerations(self, q, v, a):
+        """a_r of the coordinates without inertia from the time derivative of their
+        rows: K_t a + (d(K_t v)/dq) v = 0 in the rows r, solved for a_r."""
+        r = self.massless
+        _, Jq, Jv = self.massless_rows(q, v)
+        a = a.copy()
+        a[r] = 0.0
+        a[r] = np.linalg.solve(Jv[np.ix_(r, r)], -(Jv[r] @ a + Jq[r] @ v))
+        return a
 
     # -- many output times at once (post-processing) --------------------------------------
     def outputs_many(self, t, Q, V, project_velocities: bool = False, backend: str = "auto"):
@@ -247,14 +282,25 @@ class System:
         n = self.nq
         drift_velocity = np.abs(pv).max(axis=1, initial=0.0)
         if project_velocities:
+            if self.massless.size:
+                raise InputError(
+                    "velocity projection (index-3 results) with coordinates without "
+                    "inertia is not supported; use formulation='ggl'"
+                )
             dv = _index1_solve(M, P, np.zeros_like(Q), -pv)[:, :n]
             V = V + dv
             M, P, Fq, gamma, phi, pv, strain, pot, _ = self._batch(t, Q, V, backend)
-        sol = _index1_solve(M, P, Fq, gamma)
+        k = self.inertial
+        sol = _index1_solve(M[:, k][:, :, k], P[:, :, k], Fq[:, k], gamma)
+        a = np.zeros((Q.shape[0], n))
+        a[:, k] = sol[:, : k.size]
+        if self.massless.size and Q.shape[0] > 1:
+            # no inertia, no index-1 equation: the rate of the output velocities
+            a[:, self.massless] = np.gradient(V[:, self.massless], np.asarray(t, float), axis=0)
         return {
             "v": V,
-            "a": sol[:, :n],
-            "lam": sol[:, n:],
+            "a": a,
+            "lam": sol[:, k.size :],
             "drift_position": np.abs(phi).max(axis=1, initial=0.0),
             "drift_velocity": drift_velocity,
             "kinetic": 0.5 * np.einsum("ti,tij,tj->t", V, M, V),

@@ -205,11 +205,15 @@ class FlexibleBody(Body):
         set the frame's x axis runs from node 1 to node n.
     damping : Damping or None
         Default none, as the paper.
+    beam_theory : {"linear", "von-karman", "exact"}
+        The elastic energy (``flexdae.modes.stiffening``): ``"linear"`` (default,
+        the paper's 1/2 q_f.K q_f), ``"von-karman"`` (the second-order axial
+        strain u' + v'^2/2, moderate rotations; ``VonKarman``) or ``"exact"``
+        (geometrically exact co-rotational elements, rotations of any size with
+        small strains; ``ExactBeam``). Nonlinear energies are evaluated on the
+        full mesh at d = Psi q_f and projected on the basis.
     geometric_stiffening : bool
-        Add the second-order (von Karman) axial strain u' + v'^2/2 to the
-        elastic energy, projected on the body's basis (``stiffening.VonKarman``),
-        so that axial force and bending stiffness couple. Default False: the
-        linear elastic energy of the paper.
+        Synonym of ``beam_theory="von-karman"`` (True) kept for older scripts.
     position, angle, velocity, angular_velocity
         Initial frame pose and velocity.
     """
@@ -220,6 +224,7 @@ class FlexibleBody(Body):
         modes: ModeSet,
         *,
         damping: Damping | None = None,
+        beam_theory: str | None = None,
         geometric_stiffening: bool = False,
         position=(0.0, 0.0),
         angle: float = 0.0,
@@ -237,18 +242,19 @@ class FlexibleBody(Body):
         self.modes = modes
         self.inv = modes.invariants
         self.K = modes.K
+        massless = np.abs(modes.M).max(axis=1, initial=0.0) == 0
+        if damping is not None and massless.any():
+            raise InputError(
+                f"FlexibleBody {name!r}: damping of a mode set with coordinates without "
+                f"inertia ({modes.name!r}: {int(massless.sum())} lumped-mass rotations kept "
+                "as coordinates) is not supported; use mass='consistent'"
+            )
         self.damping = damping
         self.D = damping.matrix(modes.K, modes.M) if damping else np.zeros_like(modes.K)
-        if not isinstance(geometric_stiffening, (bool, np.bool_)):
-            raise InputError(
-                f"FlexibleBody {name!r}: geometric_stiffening must be True or False, "
-                f"got {geometric_stiffening!r}"
-            )
-        self.stiffening = None
-        if geometric_stiffening:
-            from flexdae.modes.stiffening import VonKarman
+        self.beam_theory = _beam_theory(name, beam_theory, geometric_stiffening)
+        from flexdae.modes.stiffening import beam_energy
 
-            self.stiffening = VonKarman(modes)
+        self.stiffening = beam_energy(modes, self.beam_theory)
         self._init_pose(position, angle, velocity, angular_velocity)
 
     @property
@@ -273,6 +279,26 @@ class FlexibleBody(Body):
                 f"(nodes 1..{self.beam.n_nodes})"
             )
         return PointOp(np.array([self.beam.x[node - 1], 0.0]), self.modes.node_matrix(node))
+
+
+def _beam_theory(name, beam_theory, geometric_stiffening) -> str:
+    """The body's beam theory from ``beam_theory`` and its synonym ``geometric_stiffening``."""
+    from flexdae.modes.stiffening import THEORIES
+
+    if not isinstance(geometric_stiffening, (bool, np.bool_)):
+        raise InputError(
+            f"FlexibleBody {name!r}: geometric_stiffening must be True or False, "
+            f"got {geometric_stiffening!r}"
+        )
+    if beam_theory is None:
+        return "von-karman" if geometric_stiffening else "linear"
+    check_choice(f"FlexibleBody {name!r}", "beam_theory", beam_theory, THEORIES)
+    if geometric_stiffening and beam_theory != "von-karman":
+        raise InputError(
+            f"FlexibleBody {name!r}: geometric_stiffening=True means beam_theory="
+            f"'von-karman', but beam_theory={beam_theory!r} was given; give one of them"
+        )
+    return beam_theory
 
 
 # ---------------------------------------------------------------------------

@@ -204,6 +204,9 @@ class ModeSet:
     frequencies : ndarray, shape (m,)
         Natural frequencies of the reduced model [rad/s], ascending.
     invariants : Invariants
+    condensed : bool
+        True for the lumped-mass ``"Nodal"`` set whose massless rotations follow
+        the translations through the linear static condensation.
     """
 
     name: str
@@ -215,6 +218,7 @@ class ModeSet:
     M: np.ndarray
     frequencies: np.ndarray
     invariants: Invariants
+    condensed: bool = False
 
     @property
     def size(self) -> int:
@@ -450,6 +454,7 @@ def mode_set(
     reference=SIMPLY_SUPPORTED,
     attach_dofs=("2y",),
     constraint_dofs=("2y",),
+    rotations: str = "condensed",
 ) -> ModeSet:
     """Build a named mode set.
 
@@ -462,6 +467,11 @@ def mode_set(
         Reference conditions of the body frame (see ``reference_dofs``).
     attach_dofs, constraint_dofs : sequence of DOF names
         DOFs of the attachment / constraint modes, in order.
+    rotations : {"condensed", "coordinates"}
+        ``"Nodal"`` with lumped mass only: the massless nodal rotations are
+        condensed out linearly (``fe.condensation_basis``, default: exact for the
+        linear beam) or kept as coordinates without inertia (needed by the exact
+        beam theory; the DAE treats them as algebraic, ``equations.massless_rows``).
 
     Raises
     ------
@@ -475,13 +485,22 @@ def mode_set(
     fixed = reference_dofs(beam, reference)
     check_restrained(beam, fixed)
     p = _Problem(beam, fixed)
+    if rotations not in ("condensed", "coordinates"):
+        raise ModeSetError(
+            f"mode_set: rotations must be 'condensed' or 'coordinates', got {rotations!r}"
+        )
     if tokens[0][0] == "Nodal":
-        T = condensation_basis(p.K, p.M) if beam.mass == "lumped" else np.eye(p.free.size)
+        condense = beam.mass == "lumped" and rotations == "condensed"
+        if not condense:
+            Psi = p.expand(np.eye(p.free.size))
+            labels = [dof_name(d) for d in p.free]
+            return _finish("Nodal", beam, fixed, Psi, labels, check=beam.mass == "consistent")
+        T = condensation_basis(p.K, p.M)
         kept = np.flatnonzero(np.any(T != 0, axis=1) & np.isclose(np.abs(T).max(axis=1), 1.0))
         kept = [i for i in kept if np.count_nonzero(T[i]) == 1]
         labels = [dof_name(p.free[i]) for i in kept]
         Psi = p.expand(T)
-        return _finish("Nodal", beam, fixed, Psi, labels)
+        return _finish("Nodal", beam, fixed, Psi, labels, condensed=True)
     counts = {k: (c, d) for k, c, d in tokens}
     n_normal = counts.get("N", (0, []))[0]
     try:
@@ -646,18 +665,23 @@ def craig_bampton(beam: Beam, interface, n_normal: int, *, reference=SIMPLY_SUPP
     return _finish(f"CB{n_normal}N", beam, fixed, np.hstack(cols), labels)
 
 
-def _finish(name, beam, fixed, Psi, labels) -> ModeSet:
+def _finish(name, beam, fixed, Psi, labels, *, condensed=False, check=True) -> ModeSet:
+    """The ModeSet of basis Psi: reduced matrices, frequencies, invariants. ``check``:
+    test the columns for independence (not for the unit columns of a "Nodal" set,
+    whose massless rotations have no M-norm)."""
     M = beam.mass_matrix()
     K = beam.stiffness()
-    _check_independent(name, Psi, M, labels)
+    if check:
+        _check_independent(name, Psi, M, labels)
     Mr, Kr = Psi.T @ M @ Psi, Psi.T @ K @ Psi
     Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
-    lam = sla.eigh(Kr, Mr, eigvals_only=True)
+    T = condensation_basis(Kr, Mr)  # the identity unless coordinates without mass
+    lam = sla.eigh(T.T @ Kr @ T, T.T @ Mr @ T, eigvals_only=True)
     freqs = np.sqrt(np.clip(lam, 0.0, None))
     mp = beam.mass_points()
     E = np.einsum("kai,ij->kaj", mp.S, Psi)
     inv = Invariants.from_points(mp.weight, mp.s0, E)
-    return ModeSet(name, beam, tuple(fixed), Psi, tuple(labels), Kr, Mr, freqs, inv)
+    return ModeSet(name, beam, tuple(fixed), Psi, tuple(labels), Kr, Mr, freqs, inv, condensed)
 
 
 # A shape whose M-orthogonal part (relative to the shapes before it) has a

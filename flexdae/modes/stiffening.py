@@ -1,7 +1,20 @@
-"""Geometric stiffening: the second-order (von Karman) axial strain of a beam.
+"""Beam theories beyond the linear one: von Karman and geometrically exact.
 
-An option of the body stage (``FlexibleBody(..., geometric_stiffening=True)``):
-the elastic energy of every Euler-Bernoulli element becomes
+An option of the body stage, ``FlexibleBody(..., beam_theory=...)``:
+
+- ``"linear"``: 1/2 q_f.K q_f, the paper's model (no object here);
+- ``"von-karman"`` (``VonKarman``; ``geometric_stiffening=True``): the
+  second-order axial strain below, for moderate rotations of the sections
+  relative to the body frame;
+- ``"exact"`` (``ExactBeam``): the co-rotational shallow-arch Euler-Bernoulli
+  element of ``equations.cr_element``, exact for rigid motions of every
+  element, valid for rotations and displacements of any size with small
+  strains.
+
+Both nonlinear energies are evaluated on the full mesh at d = Psi q_f and
+projected (a Ritz projection); the DAE evaluates the same element functions.
+
+Von Karman. The elastic energy of every Euler-Bernoulli element becomes
 
     U_e = int_0^Le [ EA/2 (u' + v'^2/2)^2 + EI/2 v''^2 ] dx
 
@@ -143,48 +156,36 @@ def slope_matrices(xi: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
     return bu, bv
 
 
-class VonKarman:
-    """Von Karman (second-order axial strain) energy of a body on its basis.
+class BeamEnergy:
+    """The elastic energy of a beam body beyond 1/2 q_f.K q_f, on its basis.
 
-    Parameters
-    ----------
-    modes : ModeSet
-        The body's reduced basis; ``modes.Psi`` maps its m elastic
-        coordinates to the full nodal DOF vector (3 per node: x, y, r).
-
-    membrane : {"element", "pointwise"}
-        ``"element"`` (default): the membrane strain u' + v'^2/2 enters as its
-        mean over each element, eps_e = u'_e + mean(v'^2)/2 (u' is constant in
-        an element), which removes the element's membrane locking (module
-        docstring); ``"pointwise"``: at every Gauss point, the plain integral.
+    Base of ``VonKarman`` and ``ExactBeam``: both are evaluated element by
+    element on the full mesh at d = Psi q_f by the functions of
+    ``flexdae.dae.equations`` (``nl_projected``: the DAE calls the same ones,
+    compiled) and projected back, f = Psi^T f_d, K_t = Psi^T K_d Psi.
 
     Attributes
     ----------
-    weight : ndarray, shape (n_elements * 5,)
-        Gauss weights times the element length [m] (the points of ``slopes``).
+    kind : int
+        ``equations.VON_KARMAN`` or ``equations.EXACT``.
+    theory : str
+        ``"von-karman"`` or ``"exact"``.
     EA : float
         Axial stiffness [N].
-    has_axial : bool
-        Whether the basis carries any axial strain (False: see the module
-        docstring, no stiffening by axial loads).
     size : int
         m, the number of elastic coordinates.
     name : str
         The mode set's name.
-
-    Raises
-    ------
-    InputError
-        If ``modes`` is not a ``ModeSet``.
     """
 
-    def __init__(self, modes: ModeSet, membrane: str = "element"):
-        if membrane not in MEMBRANE:
-            raise InputError(f"VonKarman: membrane must be one of {MEMBRANE}, got {membrane!r}")
-        self.membrane = membrane
+    kind = -1
+    theory = ""
+    membrane = "element"
+
+    def __init__(self, modes: ModeSet):
         if not isinstance(modes, ModeSet):
             raise InputError(
-                f"VonKarman: modes must be a flexdae.modes.ModeSet (e.g. "
+                f"{type(self).__name__}: modes must be a flexdae.modes.ModeSet (e.g. "
                 f"mode_set(beam, '1N1C(5x)')), got {type(modes).__name__} {modes!r:.60}"
             )
         beam = modes.beam
@@ -195,8 +196,94 @@ class VonKarman:
         self.EA = beam.material.youngs_modulus * beam.section.area
         self.bu, self.bv = slope_matrices(GAUSS_XI, beam.element_length)  # (5, 6)
         self.weight = np.tile(GAUSS_W * beam.element_length, beam.elements)
+        self.element_stiffness = np.ascontiguousarray(beam.element_stiffness())
         self.size = modes.size
         self.name = modes.name
+
+    def __repr__(self):
+        return f"{type(self).__name__}({self.name!r}, m={self.size}, elements={self.elements})"
+
+    # -- evaluation: the equations of flexdae.dae.equations (nl_projected) --------------
+    def element_data(self) -> tuple:
+        """The element data ``ed`` of ``equations.nl_element`` (what arrays.py packs)."""
+        return (
+            self.kind,
+            int(self.membrane == "pointwise"),
+            self.EA * self.element_length,
+            self.bu,
+            self.bv,
+            GAUSS_W,
+            self.element_length,
+            self.element_stiffness,
+        )
+
+    def _element_dofs(self, qf: np.ndarray) -> np.ndarray:
+        """The 6 DOFs (u, v, r of both nodes) of every element at d = Psi q_f, (ne, 6)."""
+        d = self.Psi @ np.asarray(qf, dtype=float)
+        ne = self.elements
+        return np.concatenate([d[: 3 * ne].reshape(ne, 3), d[3:].reshape(ne, 3)], axis=1)
+
+    def energy(self, qf: np.ndarray) -> float:
+        """Strain energy beyond 0.5 qf.K.qf [J]."""
+        q = np.asarray(qf, dtype=float)
+        return float(eq.nl_projected(self.Psi, self.elements, self.element_data(), q)[0])
+
+    def force(self, qf: np.ndarray) -> np.ndarray:
+        """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
+        q = np.asarray(qf, dtype=float)
+        return eq.nl_projected(self.Psi, self.elements, self.element_data(), q)[1]
+
+    def tangent(self, qf: np.ndarray) -> np.ndarray:
+        """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
+        q = np.asarray(qf, dtype=float)
+        return eq.nl_projected_tangent(self.Psi, self.elements, self.element_data(), q)
+
+    def energy_many(self, QF: np.ndarray) -> np.ndarray:
+        """energy() for states QF, shape (T, m) -> (T,) [J]."""
+        return np.array([self.energy(q) for q in np.atleast_2d(QF)])
+
+    def force_many(self, QF: np.ndarray) -> np.ndarray:
+        """force() for states QF, shape (T, m) -> (T, m)."""
+        return np.array([self.force(q) for q in np.atleast_2d(QF)])
+
+
+class VonKarman(BeamEnergy):
+    """Von Karman (second-order axial strain) energy of a body on its basis.
+
+    Parameters
+    ----------
+    modes : ModeSet
+        The body's reduced basis; ``modes.Psi`` maps its m elastic
+        coordinates to the full nodal DOF vector (3 per node: x, y, r).
+    membrane : {"element", "pointwise"}
+        ``"element"`` (default): the membrane strain u' + v'^2/2 enters as its
+        mean over each element, eps_e = u'_e + mean(v'^2)/2 (u' is constant in
+        an element), which removes the element's membrane locking (module
+        docstring); ``"pointwise"``: at every Gauss point, the plain integral.
+
+    Attributes
+    ----------
+    weight : ndarray, shape (n_elements * 5,)
+        Gauss weights times the element length [m] (the points of ``slopes``).
+    has_axial : bool
+        Whether the basis carries any axial strain (False: see the module
+        docstring, no stiffening by axial loads).
+
+    Raises
+    ------
+    InputError
+        If ``modes`` is not a ``ModeSet`` or ``membrane`` is not one of MEMBRANE.
+    """
+
+    kind = eq.VON_KARMAN
+    theory = "von-karman"
+
+    def __init__(self, modes: ModeSet, membrane: str = "element"):
+        if membrane not in MEMBRANE:
+            raise InputError(f"VonKarman: membrane must be one of {MEMBRANE}, got {membrane!r}")
+        self.membrane = membrane
+        super().__init__(modes)
+        beam = modes.beam
         bu_all = self.Psi[beam.element_dofs()]  # (ne, 6, m) nodal DOFs per coordinate
         du = np.einsum("gj,ejm->egm", self.bu, bu_all)
         dv = np.einsum("gj,ejm->egm", self.bv, bu_all)
@@ -212,28 +299,6 @@ class VonKarman:
                 beam.n_nodes,
             )
 
-    def __repr__(self):
-        return f"VonKarman({self.name!r}, m={self.size}, elements={self.elements})"
-
-    # -- evaluation: the equations of flexdae.dae.equations (vk_element) ----------------
-    def _element_dofs(self, qf: np.ndarray) -> np.ndarray:
-        """The 6 DOFs (u, v, r of both nodes) of every element at d = Psi q_f, (ne, 6)."""
-        d = self.Psi @ np.asarray(qf, dtype=float)
-        ne = self.elements
-        return np.concatenate([d[: 3 * ne].reshape(ne, 3), d[3:].reshape(ne, 3)], axis=1)
-
-    def _args(self):
-        """Basis and element data in the order of ``equations.vk_projected``."""
-        return (
-            self.Psi,
-            self.elements,
-            int(self.membrane == "pointwise"),
-            self.EA * self.element_length,
-            self.bu,
-            self.bv,
-            GAUSS_W,
-        )
-
     def slopes(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """u' and v' [-] at the Gauss points, each shape (n_elements * 5,)."""
         de = self._element_dofs(qf)
@@ -248,23 +313,71 @@ class VonKarman:
             h = np.repeat((h @ GAUSS_W)[:, None], GAUSS_W.size, axis=1)
         return (self.EA * (a + h)).reshape(-1)
 
-    def energy(self, qf: np.ndarray) -> float:
-        """Strain energy beyond 0.5 qf.K.qf [J]: sum w EA (u' h + h^2/2), h = v'^2/2
-        (pointwise, or its element mean)."""
-        return float(eq.vk_projected(*self._args(), np.asarray(qf, dtype=float))[0])
 
-    def force(self, qf: np.ndarray) -> np.ndarray:
-        """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
-        return eq.vk_projected(*self._args(), np.asarray(qf, dtype=float))[1]
+class ExactBeam(BeamEnergy):
+    """Geometrically exact (co-rotational) elastic energy of a beam body on its basis.
 
-    def tangent(self, qf: np.ndarray) -> np.ndarray:
-        """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
-        return eq.vk_projected_tangent(*self._args(), np.asarray(qf, dtype=float))
+    Every element's rigid motion relative to the body frame is removed exactly
+    by its chord and a shallow-arch Euler-Bernoulli element acts on the rest
+    (``equations.cr_element``; Crisfield 1991, vol. 1, sec. 7.2-7.4): valid for
+    rotations and displacements of any size with small strains, and converging
+    to the elastica with the mesh (pure bending O(h^4); tests/test_exact_beam.py). Nodal
+    coordinates carry the nodal rotations as the sections' angles; on a modal
+    basis the energy is evaluated on the full mesh at d = Psi q_f (a Ritz
+    projection), where a section angle is the linear combination of the
+    shapes' rotations, so large deflections need shapes that follow the
+    foreshortening (``F`` shapes, or the full axial field).
 
-    def energy_many(self, QF: np.ndarray) -> np.ndarray:
-        """energy() for states QF, shape (T, m) -> (T,) [J]."""
-        return np.array([self.energy(q) for q in np.atleast_2d(QF)])
+    Axial force ``axial_force`` (per element) and the local end moments
+    ``end_moments`` are the co-rotational element's forces.
 
-    def force_many(self, QF: np.ndarray) -> np.ndarray:
-        """force() for states QF, shape (T, m) -> (T, m)."""
-        return np.array([self.force(q) for q in np.atleast_2d(QF)])
+    Raises
+    ------
+    InputError
+        If ``modes`` is not a ``ModeSet``, or is the lumped-mass ``"Nodal"`` set with
+        its rotations condensed linearly (invalid at large rotations: build it with
+        ``mode_set(beam, "Nodal", rotations="coordinates")``).
+    """
+
+    kind = eq.EXACT
+    theory = "exact"
+
+    def __init__(self, modes: ModeSet):
+        super().__init__(modes)
+        if getattr(modes, "condensed", False):
+            raise InputError(
+                f"ExactBeam on mode set {modes.name!r}: its nodal rotations are condensed "
+                "out linearly (lumped mass), which holds only at small rotations; build it "
+                "with mode_set(beam, 'Nodal', rotations='coordinates') (the rotations then "
+                "enter the DAE as algebraic coordinates) or use mass='consistent'"
+            )
+
+    def local_deformations(self, qf: np.ndarray) -> np.ndarray:
+        """Elongation ul [m] and the section rotations relative to the chord t1, t2 [rad]
+        of every element, shape (n_elements, 3)."""
+        de = self._element_dofs(qf)
+        return np.array([eq.cr_local(d, self.element_length)[3:] for d in de])
+
+    def axial_force(self, qf: np.ndarray) -> np.ndarray:
+        """N = EA ul / Le of every element [N], shape (n_elements,)."""
+        return self.EA * self.local_deformations(qf)[:, 0] / self.element_length
+
+    def end_moments(self, qf: np.ndarray) -> np.ndarray:
+        """The local end moments (M1, M2) of every element [N m], shape (n_elements, 2)."""
+        ke = self.element_stiffness
+        t = self.local_deformations(qf)[:, 1:]
+        return t @ np.array([[ke[2, 2], ke[2, 5]], [ke[2, 5], ke[2, 2]]])
+
+
+THEORIES = ("linear", "von-karman", "exact")
+
+
+def beam_energy(modes: ModeSet, theory: str) -> BeamEnergy | None:
+    """The nonlinear energy of ``theory`` ("linear": none) on ``modes``."""
+    if theory == "linear":
+        return None
+    if theory == "von-karman":
+        return VonKarman(modes)
+    if theory == "exact":
+        return ExactBeam(modes)
+    raise InputError(f"beam_theory must be one of {THEORIES}, got {theory!r}")

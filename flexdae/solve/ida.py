@@ -97,6 +97,7 @@ from flexdae.post.results import BodyInfo, Results, Status
 log = logging.getLogger(__name__)
 
 EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
+EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any small-strain shape
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
@@ -236,6 +237,12 @@ def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndar
     atol[: system.nq] = aq
     if formulation == "ggl":
         atol[system.nq : 2 * system.nq] = aq * wref
+        # the velocities of coordinates without inertia: algebraic and linear in the
+        # other velocities ((K_t v)_r = 0, equations.massless_rows), so Newton converges
+        # them in one step; in the error test, the round-off of the coordinates times
+        # cj = 1/h reached them through K_rt / K_rr and failed Newton's convergence test
+        # at the first steps (measured: a lumped exact pendulum stopped at t = 1e-9 s)
+        atol[system.nq + system.massless] = EXCLUDED
     return atol
 
 
@@ -364,6 +371,13 @@ def simulate(
 
     t_build = time.perf_counter()
     system = System(model)
+    if system.massless.size and formulation == "index3":
+        names = ", ".join(system.layout.coord_names[i] for i in system.massless[:3])
+        raise InputError(
+            f"simulate: formulation='index3' with coordinates without inertia ({names}, ...: "
+            "lumped-mass rotations kept as coordinates) is not supported (its velocity "
+            "projection needs an inertial metric); use formulation='ggl' or mass='consistent'"
+        )
     q0, v0 = model.initial_coordinates()
     q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=initial)
     L = system.layout
@@ -473,7 +487,16 @@ class _Watch:
         L = system.layout
         flex = [b for b in system.model.bodies if b.n_elastic]
         self.lengths = [b.modes.beam.length for b in flex]
-        blocks = [b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2] for b in flex]
+        # an exact beam may deflect as far as its length allows: only a runaway state
+        # (beyond EXACT_BOUND lengths, or not finite) stops it
+        self.limits = [
+            max(bound, EXACT_BOUND) if getattr(b, "beam_theory", "") == "exact" else bound
+            for b in flex
+        ]
+        blocks = [
+            b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2] * (bound / lim)
+            for b, lim in zip(flex, self.limits)
+        ]
         slices = [L.elastic_coordinates(b.name) for b in flex]
         self.rows = np.cumsum([0] + [B.shape[0] for B in blocks])  # body k: rows[k]:rows[k+1]
         self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
@@ -514,11 +537,14 @@ class _Watch:
         """The exact check: some |W q| above the bound, or not finite (no state change)."""
         return not np.abs(self.W @ y[self.cols]).max() <= self.bound
 
-    def worst_deflection(self, y) -> tuple[float, float]:
-        """The largest nodal translation [m] of the body nearest its bound, and its length."""
+    def worst_deflection(self, y) -> tuple[float, float, float]:
+        """The largest nodal translation [m] of the body nearest its bound, its length
+        and its bound (in lengths)."""
         u = np.abs(self.W @ y[self.cols])
         k = int(np.argmax([u[a:b].max() for a, b in zip(self.rows[:-1], self.rows[1:])]))
-        return float(u[self.rows[k] : self.rows[k + 1]].max() * self.lengths[k]), self.lengths[k]
+        scale = self.lengths[k] * self.limits[k] / self.bound
+        worst = float(u[self.rows[k] : self.rows[k + 1]].max() * scale)
+        return worst, self.lengths[k], self.limits[k]
 
     def passed(self, t) -> None:
         """Call progress with the latest output time <= t, if it is a new one."""
@@ -560,8 +586,15 @@ def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
         first_step=opts["first_step"],
         max_step=opts["max_step"],
         max_order=opts["max_order"],
-        algebraic_idx=list(range(2 * system.nq, N)),
+        algebraic_idx=_algebraic(system, N),
     )
+
+
+def _algebraic(system, N) -> list[int]:
+    """Indices of the algebraic DAE variables: the massless coordinates and their
+    velocities (``equations.massless_rows``), the multipliers."""
+    ml = system.massless
+    return sorted(int(i) for i in (*ml, *(system.nq + ml), *range(2 * system.nq, N)))
 
 
 @dataclass(frozen=True)
@@ -677,8 +710,8 @@ def _integrate(ida, run: _Run) -> Results:
     elif diverged:  # the last row: the first output past the bound
         status = Status.DIVERGED
         t_fail = float(sol.t[-1])
-        defl, Lb = watch.worst_deflection(sol.y[-1])
-        why = f"elastic deflection {defl:.3e} m exceeds {watch.bound:g} x body length {Lb:g} m"
+        defl, Lb, limit = watch.worst_deflection(sol.y[-1])
+        why = f"elastic deflection {defl:.3e} m exceeds {limit:g} x body length {Lb:g} m"
     elif not sol.success or n_out < T:
         status, why = Status.SOLVER_FAILURE, sol.message
     Y = sol.y[:keep]
