@@ -46,7 +46,6 @@ def drot_many(theta: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([-s, -c], -1), np.stack([c, -s], -1)], -2)
 
 
-
 # -- von Karman energy through the projected slope matrices (the former flexdae.stiffening)
 SPARSE_MIN_SIZE = 10**9  # always dense here
 AXIAL_TOL = 1e-10
@@ -188,7 +187,8 @@ class BodyDynamics:
         self.c_sq, self.b0, self.G, self.Mff = inv.c_sq, inv.b0, inv.G, inv.M_ff
         self.K, self.D = body.K, body.D
         self.stiff = (
-            None if body.stiffening is None
+            None
+            if body.stiffening is None
             else OracleVonKarman(body.modes, body.stiffening.membrane)
         )
         self.n = 3 + self.K.shape[0]
@@ -692,8 +692,6 @@ class OConstraint:
         for tm in self.terms:
             out -= tm.L @ tm.kin.quad(xs[tm.body], vs[tm.body])
         return out
-
-
 
 
 # -- the DAE body by body (the former flexdae.dae.System) ----------------------------

@@ -132,7 +132,7 @@ def test_batched_quantities_agree_with_the_oracle(name):
 
 
 def test_numba_is_used_when_installed():
-    """"auto" takes the compiled equations where numba imports; they are the same
+    """ "auto" takes the compiled equations where numba imports; they are the same
     functions as the plain module's (one source), compiled."""
     system = System(MODELS["1N1C"])
     system.residual_function("ggl", "auto")

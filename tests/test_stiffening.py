@@ -357,9 +357,7 @@ def test_modal_force_is_projection_of_nodal_force(spec):
 # ---------------------------------------------------------------------------
 # 7. many states at once; storage paths
 # ---------------------------------------------------------------------------
-@pytest.mark.parametrize(
-    "elements, spec", [(4, "1N1C(5x)"), (16, "Nodal"), (64, "Nodal")]
-)
+@pytest.mark.parametrize("elements, spec", [(4, "1N1C(5x)"), (16, "Nodal"), (64, "Nodal")])
 def test_many_equals_per_row(elements, spec):
     """force_many / energy_many = the per-row calls, to 1e-12 relative."""
     ms = nodal_set(elements) if elements == 64 else mode_set(rod(elements), spec)
