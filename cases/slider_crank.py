@@ -310,6 +310,17 @@ STRESS_SWEEPS = {
                 ("3pi/2", 1.5 * math.pi),
             )
         ],
+        # the extreme points with the three beam theories side by side (1N1C1F: the
+        # foreshortening shape lets the exact and von Karman rods bend without locking)
+        "theories": [
+            (f"{label} {theory}", {**over, "coords": "1N1C1F", "beam_theory": theory})
+            for label, over in (
+                ("E x 0.01", {"youngs_modulus": _E_ROD * 1e-2}),
+                ("E x 0.1", {"youngs_modulus": _E_ROD * 1e-1}),
+                ("10000 rpm", {"rpm": 1e4, "t_end": _rev(1e4), "dt_out": _rev(1e4) / 250}),
+            )
+            for theory in ("linear", "von-karman", "exact")
+        ],
     },
     "quick": {
         "stiffness": [(f"E x {s:g}", {"youngs_modulus": _E_ROD * s}) for s in (1e-2, 1.0, 1e4)],

@@ -236,16 +236,17 @@ def test_rate_rows_derivative_against_differences():
     q = 0.05 * rng.standard_normal(modes.size)
     v = rng.standard_normal(modes.size)
     args = (en.Psi, en.elements, en.element_data())
-    rate, D = eq.nl_projected_rate(*args, q, v)
+    rate, D = eq.nl_projected_rate(*args, q, v, True)
     np.testing.assert_allclose(rate, en.tangent(q) @ v, rtol=1e-12, atol=1e-12 * abs(rate).max())
     h = 1e-7
     for j in range(modes.size):
         qp, qm = q.copy(), q.copy()
         qp[j] += h
         qm[j] -= h
-        fd_col = (eq.nl_projected_rate(*args, qp, v)[0] - eq.nl_projected_rate(*args, qm, v)[0]) / (
-            2 * h
-        )
+        fd_col = (
+            eq.nl_projected_rate(*args, qp, v, False)[0]
+            - eq.nl_projected_rate(*args, qm, v, False)[0]
+        ) / (2 * h)
         np.testing.assert_allclose(D[:, j], fd_col, rtol=1e-5, atol=1e-6 * abs(D).max())
 
 

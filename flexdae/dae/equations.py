@@ -744,9 +744,10 @@ def nl_projected_tangent(Psi, ne, ed, qf):
 RATE_STEP = 1e-5  # central-difference step of ``nl_projected_rate``, relative to Le
 
 
-def nl_projected_rate(Psi, ne, ed, qf, vf):
-    """The rate K_t(q_f) v_f (m,) of the nonlinear force and its derivative d/dq_f
-    (m, m), for the rows of coordinates without inertia (``massless_rows``).
+def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
+    """The rate K_t(q_f) v_f (m,) of the nonlinear force and (with ``derivative``, else
+    zeros) its derivative d/dq_f (m, m), for the rows of coordinates without inertia
+    (``massless_rows``).
 
     The derivative is the third derivative of the energy contracted with v_f;
     it is symmetric, so sum_j T_ijk w_j = d/de K_t(d + e w) at e = 0: per element
@@ -767,7 +768,7 @@ def nl_projected_rate(Psi, ne, ed, qf, vf):
         for j in range(6):
             rate[3 * el + j] += ke[j] @ we
             size = max(size, abs(we[j]) if j % 3 == 2 else abs(we[j]) / le)
-        if size == 0.0:
+        if size == 0.0 or not derivative:
             continue
         h = RATE_STEP / size
         kp = nl_element_tangent(de + h * we, ed)
@@ -775,6 +776,8 @@ def nl_projected_rate(Psi, ne, ed, qf, vf):
         for r in range(6):
             for c in range(6):
                 Dd[3 * el + r, 3 * el + c] += (kp[r, c] - km[r, c]) / (2 * h)
+    if not derivative:
+        return Psi.T @ rate, np.zeros((Psi.shape[1], Psi.shape[1]))
     return Psi.T @ rate, Psi.T @ (Dd @ Psi)
 
 
@@ -821,13 +824,15 @@ def massless_rows(I, R, q, v, out, jac):
         rate = matvec(K, vf)
         Kt = K.copy()
         Dq = np.zeros((m, m))
+        derivative = Jq.shape[0] > 0  # the residual needs the rate only
         for i in range(nvk):
             if vb[i] == b:
                 Psi, ne, ed = nl_data(I, R, i)
-                r_i, D_i = nl_projected_rate(Psi, ne, ed, qf, vf)
-                Kt += nl_projected_tangent(Psi, ne, ed, qf)
+                r_i, D_i = nl_projected_rate(Psi, ne, ed, qf, vf, derivative)
                 rate += r_i
-                Dq += D_i
+                if derivative:
+                    Kt += nl_projected_tangent(Psi, ne, ed, qf)
+                    Dq += D_i
         for j in range(m):
             if ml[f0 + j]:
                 out[s + 3 + j] = rate[j]
