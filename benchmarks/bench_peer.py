@@ -131,7 +131,7 @@ def main():
             print(lines[-1], flush=True)
     else:
         print(f"no peer venv at {args.peer_python}: flexdae only", file=sys.stderr)
-    sc.run(**BASE, coords="Nodal", elements=4, beam_theory="exact", t_end=1e-3)  # warm-up
+    sc.run(**{**BASE, "t_end": 1e-3}, coords="Nodal", elements=4, beam_theory="exact")  # warm-up
     for name, params in FLEXDAE_RUNS.items():
         lines.append(row(f"flexdae: {name}", flexdae_runs(sc, params, args.repeat, ref)))
         print(lines[-1], flush=True)

@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, SolverError
+from flexdae.solve.ida import EXACT_BOUND
 from flexdae.studies import runner
 from flexdae.studies.io import csv_value as _csv
 from flexdae.studies.loader import load_case
@@ -274,14 +275,25 @@ def run_point(point: Point) -> dict:
         except Exception as exc:  # noqa: BLE001
             rec["note"] = f"measuring failed: {type(exc).__name__}: {exc}"
     rec["drift_position_rel"] = rec["drift_position"] / size
-    if rec["status"] == "ok" and (rec["finite"] is False or not rec["deflection"] < BOUND):
+    bound = _bound(model)
+    if rec["status"] == "ok" and (rec["finite"] is False or not rec["deflection"] < bound):
         rec["status"] = "unbounded"
         rec["message"] = (
             f"reached t_end but max deflection / length = {rec['deflection']:.3g} "
-            f"(bound {BOUND}) or non-finite values (finite: {rec['finite']})"
+            f"(bound {bound:g}) or non-finite values (finite: {rec['finite']})"
         )
     rec["rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return rec
+
+
+def _bound(model) -> float:
+    """The deflection bound of a point: BOUND, or the solver's bound of exact beams
+    (``solve.ida.EXACT_BOUND`` lengths: a geometrically exact rod may fold) when every
+    flexible body is one."""
+    flex = [b for b in getattr(model, "bodies", ()) if b.n_elastic]
+    if flex and all(getattr(b, "beam_theory", "") == "exact" for b in flex):
+        return EXACT_BOUND
+    return BOUND
 
 
 def _blank(point: Point, status: str, message: str, wall: float) -> dict:
@@ -546,7 +558,8 @@ def _report(st: Stress) -> str:
         "Status counts: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v) + ".",
         "",
         "Statuses: ok (reached t_end, deflection below "
-        f"{BOUND} x body length, finite); solver-error (clean SolverError with partial "
+        f"{BOUND} x body length, {EXACT_BOUND:g} for geometrically exact rods, finite); "
+        "solver-error (clean SolverError with partial "
         "results); rejected (a FlexdaeError before integration); unbounded (reached t_end "
         "with an unbounded or non-finite answer); unclean (not a FlexdaeError); timeout; "
         "crashed. Drift: max |Phi| / body length and max |Phi_q v + Phi_t| [m/s]; energy: "
