@@ -6,8 +6,8 @@ once and is compared with that speed's reference (``SLIDER_REFERENCE`` /
 ``SPIN_REFERENCE``: exact Nodal on a fine consistent mesh at a tight rtol):
 the error is max |y - y_ref| / max |y_ref| over the run of the slider-crank's
 mid-span deflection (rod frame) or the spin-up's tip deflection (hub frame);
-a run that stops early (the linear spin-up diverges) is reported with its
-status and compared up to where it stopped. The wall time is the IDA
+a run that stops early (the linear spin-up diverges past the divergence
+bound) is reported by its error type, without an error figure. The wall time is the IDA
 integration (``Results.stats["wall_time"]``) and the whole ``run`` call.
 
 Writes ``docs/theories/report.md`` (the tables) and ``docs/theories/

@@ -12,7 +12,10 @@ for both formulations (Haug 1989 ch. 6; Gear, Gupta & Leimkuhler 1985),
                                     Phi(q, t) = 0
                                     Phi_q v + Phi_t = 0,
 
-the residual and its analytic Jacobian dF/dy + cj dF/dy' as IDA callbacks,
+(elastic coordinates without inertia, the lumped-mass rotations kept as
+coordinates, take velocity-level rows instead of q' = v: ``equations.
+massless_rows``), the residual and its analytic Jacobian dF/dy + cj dF/dy' as
+IDA callbacks,
 the index-1 system [[M, Phi_q^T], [Phi_q, 0]] [v'; lam] = [Q; gamma] for
 consistent initial values, and the batched post-processing of many output
 times (``outputs_many``). Every one of them evaluates the equations of

@@ -49,7 +49,10 @@ coordinates rtol*L*1e-2 in translation units (divided by the largest nodal
 translation of each mode), or, for a coordinate that moves no node (a nodal
 rotation of a consistent-mass "Nodal" set), rtol*L*1e-2 / L_body as a slope
 (divided by its largest nodal rotation); velocities the same times a
-frequency scale (max of 1 rad/s and the initial angular speeds).
+frequency scale (max of 1 rad/s and the initial angular speeds). Coordinates
+without inertia (lumped-mass rotations kept as coordinates: index-1
+algebraic, ``dae.equations.massless_rows``) keep their slope tolerance; their
+velocities, linear in the other velocities, leave the error test.
 
 Output loop. All output times come back from one ``IDA.solve(t_out, ...)``
 call (scikit-sundae's C loop over IDASolve in normal mode, stopping at
