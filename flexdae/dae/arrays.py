@@ -178,13 +178,12 @@ class Assembled:
 
 
 def massless(body) -> np.ndarray:
-    """1 for each elastic coordinate of ``body`` without inertia (a zero row of M_ff:
-    the lumped-mass rotations of ``mode_set(beam, "Nodal", rotations="coordinates")``),
-    0 otherwise, shape (m,)."""
-    Mff = np.asarray(body.inv.M_ff, float)
-    if Mff.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    return (np.abs(Mff).max(axis=1) == 0).astype(np.int64)
+    """1 for each elastic coordinate of ``body`` without inertia (``ModeSet.massless``),
+    0 otherwise, shape (m,); none for a rigid body."""
+    modes = getattr(body, "modes", None)
+    if modes is None:
+        return np.zeros(body.n_elastic, dtype=np.int64)
+    return modes.massless.astype(np.int64)
 
 
 def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:

@@ -242,7 +242,7 @@ class FlexibleBody(Body):
         self.modes = modes
         self.inv = modes.invariants
         self.K = modes.K
-        massless = np.abs(modes.M).max(axis=1, initial=0.0) == 0
+        massless = modes.massless
         if damping is not None and massless.any():
             raise InputError(
                 f"FlexibleBody {name!r}: damping of a mode set with coordinates without "

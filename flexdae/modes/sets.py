@@ -224,6 +224,12 @@ class ModeSet:
     def size(self) -> int:
         return self.Psi.shape[1]
 
+    @property
+    def massless(self) -> np.ndarray:
+        """Which coordinates carry no inertia (a zero row of M: the lumped-mass
+        rotations of ``mode_set(beam, "Nodal", rotations="coordinates")``), (m,) bool."""
+        return np.abs(self.M).max(axis=1, initial=0.0) == 0
+
     def node_matrix(self, node: int) -> np.ndarray:
         """E_j, shape (2, m): node ``node``'s body-frame displacement per q_f."""
         return self.beam.node_selection(node) @ self.Psi
