@@ -98,3 +98,55 @@ def test_slider_crank_theories_at_low_speed_and_exact_mesh_convergence():
     ref = np.abs(mesh[16]).max()
     assert np.abs(mesh[4] - mesh[16]).max() < 5e-3 * ref
     assert np.abs(mesh[8] - mesh[16]).max() < 5e-4 * ref
+
+
+def test_free_floating_exact_beam_keeps_momentum_and_energy():
+    """A free exact beam (lumped mass, rotations as algebraic coordinates; no joint, no
+    gravity) spinning at 20 rad/s, struck by a body-frame tip force for its first 5 ms:
+    after the blow its linear and angular momentum (sum over the nodal masses, node
+    velocities from the coordinates' velocities) stay constant to 1e-7 of their size,
+    and over the whole run energy balances the blow's work to 1e-6 of max(T + U)
+    (``flexdae.post.energy``). Measured at rtol 1e-9: momentum 1.2e-9 and 1.9e-9,
+    angular momentum 1.6e-9, energy 2.6e-7; the blow bends the beam by ~2 cm."""
+    beam = fd.Beam(1.0, 6, fd.Section.circle(0.02), fd.Material(1e9, 7800.0))
+    modes = fd.mode_set(beam, "Nodal", rotations="coordinates")
+
+    def blow(t):  # a smooth 5 ms pulse (a jump would be a quadrature error of the work)
+        return (0.0, 500.0 * np.sin(np.pi * t / 5e-3) ** 2 if t < 5e-3 else 0.0)
+
+    model = fd.Model("free").add(
+        fd.FlexibleBody("beam", modes, beam_theory="exact", angular_velocity=20.0),
+        fd.PointForce(
+            "blow",
+            ("beam", beam.n_nodes),
+            blow,
+            frame="body",
+        ),
+    )
+    res = fd.simulate(model, 0.1, rtol=1e-9, t_out=np.linspace(0, 0.1, 1001))
+    eb = energy_balance(res, model)
+    assert eb["max_error"] < 1e-6, (eb["max_error"], eb["quadrature_error"])
+    # momentum from the nodal masses and velocities: r = R + A s, r' = R' + w B s + A s'
+    m_node = np.full(beam.n_nodes, beam.total_mass / beam.elements)
+    m_node[[0, -1]] *= 0.5
+    c = res.coordinates("beam")
+    s = res.deformation("beam")
+    s[..., 0] += beam.x[None, :]
+    ds = (res.v[:, 3:] @ modes.Psi.T).reshape(len(res.t), -1, 3)[..., :2]
+    th, w = c["theta"][:, None], res.v[:, 2][:, None]
+
+    def rotate(x, y):  # A(theta) (x, y)
+        return np.cos(th) * x - np.sin(th) * y, np.sin(th) * x + np.cos(th) * y
+
+    rx, ry = rotate(s[..., 0], s[..., 1])
+    dx, dy = rotate(ds[..., 0], ds[..., 1])
+    vx = res.v[:, [0]] - w * ry + dx
+    vy = res.v[:, [1]] + w * rx + dy
+    px, py = (m_node * vx).sum(axis=1), (m_node * vy).sum(axis=1)
+    X, Y = c["x"][:, None] + rx, c["y"][:, None] + ry
+    H = (m_node * (X * vy - Y * vx)).sum(axis=1)
+    after = res.t > 6e-3
+    scale_p = np.hypot(px, py)[after].max()
+    assert np.ptp(px[after]) < 1e-7 * scale_p and np.ptp(py[after]) < 1e-7 * scale_p
+    assert np.ptp(H[after]) < 1e-7 * np.abs(H[after]).max()
+    assert s[..., 1].std(axis=1).max() > 1e-4  # the blow did bend it
