@@ -27,6 +27,13 @@ cases the deflection blows up as the spin rate approaches it.
 bending. Set it to false to see flexdae stop with a SolverError (deflection
 beyond ``divergence_bound`` x L) instead of running on.
 
+``beam_theory=exact`` (geometrically exact co-rotational elements,
+``flexdae.modes.stiffening.ExactBeam``) is the converged physics: against exact
+Nodal on 20 consistent elements, von Karman is 4.8 % off at Os = 4 and 30 % at
+Os = 10 (its peak lag -3.38 m against -2.77 m), exact Nodal on the default 10
+lumped elements 0.86 % and 0.77 %, the exact 3N + axial field 4.1 % and 18 %
+(benchmarks/theory_study.py, measured 2026-12-16).
+
 Membrane locking, and what the bases need. ``flexdae.modes.stiffening`` takes
 each element's membrane strain as its mean, so the Nodal mesh relaxes a bent
 beam exactly. Modal coordinates (``coords=3N``, the default: the three lowest
