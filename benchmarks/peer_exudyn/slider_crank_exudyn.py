@@ -71,8 +71,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import ast  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import exudyn as exu  # noqa: E402
 import numpy as np  # noqa: E402
@@ -97,17 +99,41 @@ from exudyn.itemInterface import (  # noqa: E402
 
 _T_IMPORTED = time.perf_counter()
 
-# -- the paper's data (as cases/slider_crank.py) --------------------------------
-CRANK_LENGTH = 1.524e-1  # m
-CRANK_MASS = 3.781e-2  # kg
-CRANK_INERTIA = 7.328e-5  # kg m^2 about its centre of mass
-SLIDER_MASS = 3.781e-2  # kg
-ROD_LENGTH = 3.048e-1  # m
-ROD_DIAMETER = 6.350e-3  # m
-ROD_MASS = 7.562e-2  # kg
-YOUNGS_MODULUS = 2.0e11  # Pa
-GRAVITY = 9.81  # m/s^2, for the load only
-RPM = 2400.0
+# -- the paper's data: read from cases/slider_crank.py, its one source ------------
+CASE = Path(__file__).resolve().parents[2] / "cases" / "slider_crank.py"
+DATA = (
+    "CRANK_LENGTH",  # m
+    "CRANK_MASS",  # kg
+    "CRANK_INERTIA",  # kg m^2 about its centre of mass
+    "SLIDER_MASS",  # kg
+    "ROD_LENGTH",  # m
+    "ROD_DIAMETER",  # m
+    "ROD_MASS",  # kg
+    "GRAVITY",  # m/s^2, for the load only
+    "_E_ROD",  # Pa, Young's modulus of the rod
+)
+
+
+def case_constants(path: Path = CASE, names=DATA) -> dict:
+    """The module-level numeric constants ``names`` of the flexdae case file, read
+    without importing it (this venv has no flexdae)."""
+    found = {}
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Assign) and len(node.targets) == 1:
+            target = node.targets[0]
+            if isinstance(target, ast.Name) and target.id in names:
+                found[target.id] = float(ast.literal_eval(node.value))
+    missing = sorted(set(names) - set(found))
+    if missing:
+        raise SystemExit(f"{path} defines no {', '.join(missing)}: the scene changed")
+    return found
+
+
+_C = case_constants()
+CRANK_LENGTH, CRANK_MASS, CRANK_INERTIA = _C["CRANK_LENGTH"], _C["CRANK_MASS"], _C["CRANK_INERTIA"]
+SLIDER_MASS, ROD_LENGTH, ROD_DIAMETER = _C["SLIDER_MASS"], _C["ROD_LENGTH"], _C["ROD_DIAMETER"]
+ROD_MASS, GRAVITY, YOUNGS_MODULUS = _C["ROD_MASS"], _C["GRAVITY"], _C["_E_ROD"]
+RPM = 2400.0  # the benchmark's speed and span (the case's defaults)
 T_END = 0.1  # s, 4 revolutions
 
 
