@@ -759,7 +759,7 @@ def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
     le = ed[6]
     ndof = 3 * ne + 3
     rate = np.zeros(ndof)
-    Dd = np.zeros((ndof, ndof))
+    Dd = np.zeros((ndof, ndof) if derivative else (0, 0))
     for el in range(ne):
         de = d[3 * el : 3 * el + 6].copy()
         we = w[3 * el : 3 * el + 6].copy()
@@ -777,7 +777,7 @@ def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
             for c in range(6):
                 Dd[3 * el + r, 3 * el + c] += (kp[r, c] - km[r, c]) / (2 * h)
     if not derivative:
-        return Psi.T @ rate, np.zeros((Psi.shape[1], Psi.shape[1]))
+        return Psi.T @ rate, Dd
     return Psi.T @ rate, Psi.T @ (Dd @ Psi)
 
 
@@ -803,7 +803,8 @@ def massless_rows(I, R, q, v, out, jac):
     v_j are then index-1 algebraic variables (q_j' appears nowhere), solved from
     nonsingular blocks of the tangent. ``out`` (nq,) receives the rows' values at
     those coordinates (the others untouched); with ``jac`` (a tuple of (nq, nq)
-    arrays: d/dq, d/dv) their derivatives."""
+    arrays: d/dq, d/dv, e.g. views of the DAE Jacobian; empty for the residual)
+    their derivatives, written in those rows over the body's columns."""
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     ml = ivec(I, F_MASSLESS)
     nvk = sizes(I)[7]
@@ -822,9 +823,9 @@ def massless_rows(I, R, q, v, out, jac):
         qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
         K = body_matrix(I, R, M_K, b)
         rate = matvec(K, vf)
-        Kt = K.copy()
-        Dq = np.zeros((m, m))
         derivative = Jq.shape[0] > 0  # the residual needs the rate only
+        Kt = K.copy() if derivative else K
+        Dq = np.zeros((m, m) if derivative else (0, 0))
         for i in range(nvk):
             if vb[i] == b:
                 Psi, ne, ed = nl_data(I, R, i)
@@ -836,7 +837,7 @@ def massless_rows(I, R, q, v, out, jac):
         for j in range(m):
             if ml[f0 + j]:
                 out[s + 3 + j] = rate[j]
-                if Jq.shape[0] > 0:
+                if derivative:
                     for k in range(m):
                         Jq[s + 3 + j, s + 3 + k] = Dq[j, k]
                         Jv[s + 3 + j, s + 3 + k] = Kt[j, k]
@@ -1048,26 +1049,9 @@ def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
         for j in range(nc):
             JJ[nq + i, 2 * nq + j] = P[j, i]
             JJ[2 * nq + j, i] = P[j, i]
-    # coordinates without inertia: velocity-level rows instead of q' = v
-    ml, qs_, foff = ivec(I, F_MASSLESS), ivec(I, B_QS), ivec(I, B_FOFF)
-    for b in range(qs_.size):
-        for j in range(ivec(I, B_M)[b]):
-            if ml[foff[b] + j]:
-                i = qs_[b] + 3 + j
-                JJ[i, i] = 0.0
-                JJ[i, nq + i] = 0.0
-    Jq_ml = np.zeros((nq, nq))
-    Jv_ml = np.zeros((nq, nq))
-    rows = np.zeros(nq)
-    massless_rows(I, R, q, v, rows, (Jq_ml, Jv_ml))
-    for b in range(qs_.size):
-        s = qs_[b]
-        for j in range(ivec(I, B_M)[b]):
-            if ml[foff[b] + j]:
-                i = s + 3 + j
-                for k in range(ivec(I, B_M)[b]):
-                    JJ[i, s + 3 + k] = Jq_ml[i, s + 3 + k]
-                    JJ[i, nq + s + 3 + k] = Jv_ml[i, s + 3 + k]
+    # coordinates without inertia: their rows' derivatives replace those of q' = v (over
+    # the body's columns; the rest of those kinematic rows is zero)
+    massless_rows(I, R, q, v, np.zeros(nq), (JJ[:nq, :nq], JJ[:nq, nq : 2 * nq]))
     if ggl:
         Wm, wm = split_weights(I, R, y[2 * nq + nc : 2 * nq + 2 * nc])
         Hm = np.zeros((nq, nq))
