@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexdae.studies.compare import errors
 from flexdae.studies.loader import load_case
 
 HERE = Path(__file__).resolve().parent
@@ -49,12 +50,13 @@ FLEXDAE_RUNS = {
     "exact 2N1C3F (8 el)": {"coords": "2N1C3F", "elements": 8},
     "linear 1N1C (the paper)": {"coords": "1N1C", "beam_theory": "linear"},
 }
+LOWPASS_HZ = 1000.0  # errors() also low-passes; only its raw max_rel is used here
 CROSS_CHECK = {"coords": "Nodal", "elements": 32, "mass": "consistent", "rtol": 1e-7}
 
 
-def error(y, ref):
-    n = min(y.size, ref.size)
-    return float(np.abs(y[:n] - ref[:n]).max() / np.abs(ref).max())
+def error(t, y, ref):
+    """max |y - ref| / max |ref| (``flexdae.studies.compare.errors``: ref (t, y))."""
+    return errors(t, y, ref[0], ref[1], (ref[0][0], None), LOWPASS_HZ)["max_rel"]
 
 
 def peer(python, elements, step, repeat, ref):
@@ -81,7 +83,7 @@ def peer(python, elements, step, repeat, ref):
             )
             process = time.perf_counter() - t0
             d = np.load(f)
-            out.append((float(d["solve_wall_s"]), process, error(d["mid_y_local"], ref)))
+            out.append((float(d["solve_wall_s"]), process, error(d["t"], d["mid_y_local"], ref)))
     return out
 
 
@@ -92,7 +94,7 @@ def flexdae_runs(sc, params, repeat, ref):
         r = sc.run(**BASE, **{"beam_theory": "exact", **params})
         total = time.perf_counter() - t0
         y = sc.probes(r)["mid_y_local"]
-        out.append((r.stats["wall_time"], total, error(y, ref), r.stats["steps"]))
+        out.append((r.stats["wall_time"], total, error(r.t, y, ref), r.stats["steps"]))
     return out
 
 
@@ -113,7 +115,8 @@ def main():
     ap.add_argument("--peer-python", default="/work/peer-venv/bin/python")
     ap.add_argument("--reference", default=str(PEER / "out" / "ancf32_h3.125e-7.npz"))
     args = ap.parse_args()
-    ref = np.load(args.reference)["mid_y_local"]
+    d = np.load(args.reference)
+    ref = (d["t"], d["mid_y_local"])
     sc = load_case("cases/slider_crank.py")
     lines = [
         "| model | max error | integration [s] median (min-max) | whole call / process [s] "

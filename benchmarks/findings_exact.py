@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexdae.studies.compare import errors
 from flexdae.studies.loader import load_case
 
 REF = Path(__file__).resolve().parent / "peer_exudyn" / "out" / "ancf32_h3.125e-7.npz"
@@ -23,14 +24,15 @@ REF = Path(__file__).resolve().parent / "peer_exudyn" / "out" / "ancf32_h3.125e-
 
 def main():
     sc = load_case("cases/slider_crank.py")
-    yref = np.load(REF)["mid_y_local"]
+    ref = np.load(REF)
+    t_ref, yref = ref["t"], ref["mid_y_local"]
     out = {}
     for coords in ("1A1F", "1C1F", "1N1F", "1N1A1F", "1N1C1F", "Nodal"):
         t0 = time.perf_counter()
         r = sc.run(coords=coords, beam_theory="exact")
         y = sc.probes(r)["mid_y_local"]
         out[coords] = y
-        err = np.abs(y - yref).max() / np.abs(yref).max()
+        err = errors(r.t, y, t_ref, yref, (t_ref[0], None), 1000.0)["max_rel"]
         print(
             f"{coords:7s} {r.status} integration {r.stats['wall_time']:.2f} s "
             f"(run {time.perf_counter() - t0:.2f} s), steps {r.stats['steps']}, "

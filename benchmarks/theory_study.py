@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexdae.studies.compare import errors
 from flexdae.studies.loader import load_case
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,8 +94,7 @@ def study(case, probe, speeds, speed_key, extra, reference, runs):
                 rows.append((s, name, f"{type(exc).__name__}", np.nan, np.nan, np.nan))
                 print(f"  {name}: {type(exc).__name__}: {exc}", flush=True)
                 continue
-            n = min(y.size, y_ref.size)
-            err = float(np.abs(y[:n] - y_ref[:n]).max() / scale)
+            err = errors(r.t, y, r_ref.t, y_ref, (r_ref.t[0], None), 1000.0)["max_rel"]
             rows.append((s, name, str(r.status), err, r.stats["wall_time"], w))
             print(
                 f"  {name}: {r.status} err {err:.4f} int {r.stats['wall_time']:.2f} s "
