@@ -226,6 +226,46 @@ def test_nodal_rod_moment_release_and_continuity(runs):
     np.testing.assert_allclose(m1[:, :-1], m0[:, 1:], rtol=0, atol=1e-8 * scale)
 
 
+@pytest.fixture(scope="module")
+def exact_run():
+    """The slider-crank with an exact (co-rotational) rod, lumped Nodal on 4 elements:
+    its nodal rotations are coordinates without inertia, solved as algebraic."""
+    params = {"coords": "Nodal", "beam_theory": "exact", "elements": 4}
+    res = sc.run(t_end=0.004, dt_out=2e-4, **params)
+    assert res.success
+    return res, beams_from_model(sc.build(**params))
+
+
+def test_exact_rod_moment_release_in_its_own_theory(exact_run, tmp_path):
+    # The lumped-mass rotations carry no inertia and no load, so each node's end
+    # moments balance in the body's energy: the exact theory's moments vanish at the
+    # pins and are continuous at interior nodes to the solver's tolerance (measured
+    # 6.6e-7 of the peak moment, rtol 1e-6). The linear formula k_e u_e on the same
+    # displacements breaks the balance by 2 % (measured 1.9-2.6 %): what the export
+    # reported before it followed the theory. The VTU files carry the theory's forces.
+    res, beams = exact_run
+    energy = beams["rod"]
+    u = res.nodal_displacements("rod")
+    for forces, within in (
+        (element_forces(energy, u), True),
+        (element_forces(energy.modes.beam, u), False),
+    ):
+        m0, m1 = forces["bending_moment_start"], forces["bending_moment_end"]
+        scale = np.abs(np.concatenate([m0, m1], axis=1)).max()
+        assert scale > 10.0  # N m: the rod really bends
+        worst = max(
+            np.abs(m0[:, 0]).max(), np.abs(m1[:, -1]).max(), np.abs(m1[:, :-1] - m0[:, 1:]).max()
+        )
+        assert (worst < 1e-5 * scale) if within else (worst > 1e-2 * scale)
+    expected = element_forces(energy, u)
+    meshio = pytest.importorskip("meshio")
+    pvd = export_vtu(res, tmp_path, beams=beams, every=10)
+    for k in range(0, len(res.t), 10):
+        m = meshio.read(pvd.parent / "motion" / f"rod_{k:06d}.vtu")
+        for name in FE_CELL_FIELDS:
+            np.testing.assert_allclose(m.cell_data[name][0], expected[name][k], rtol=1e-14)
+
+
 def test_every_and_pvd_entries(runs, tmp_path):
     pytest.importorskip("meshio")
     res, beams = runs["Nodal"]

@@ -246,6 +246,63 @@ class BeamEnergy:
         """force() for states QF, shape (T, m) -> (T, m)."""
         return np.array([self.force(q) for q in np.atleast_2d(QF)])
 
+    # -- internal forces of the elements (post-processing: flexdae.post.export) ---------
+    def _nodal_element_dofs(self, d: np.ndarray) -> np.ndarray:
+        """The 6 DOFs of every element of full nodal vectors d (..., ndof) -> (..., ne, 6)."""
+        d = np.asarray(d, dtype=float)
+        ndof = 3 * self.elements + 3
+        if d.shape[-1] != ndof:
+            raise InputError(
+                f"{type(self).__name__} {self.name!r}: nodal vectors need {ndof} DOFs "
+                f"({self.elements + 1} nodes x 3), got {d.shape[-1]}"
+            )
+        return d[..., self.modes.beam.element_dofs()]
+
+    def element_end_forces(self, d: np.ndarray) -> np.ndarray:
+        """End forces of every element: the gradient of its whole elastic energy.
+
+        f_e = k_e d_e + dU_nl/dd_e, the linear part plus the gradient of this
+        theory's element energy (``equations.nl_element``, the function the
+        energy, the force and the DAE evaluate): the forces ON the element BY
+        its nodes, body axes, DOFs u1 v1 r1 u2 v2 r2 (for the linear theory
+        alone, f_e = k_e d_e).
+
+        Parameters
+        ----------
+        d : ndarray, shape (..., ndof)
+            Full nodal DOF vectors (x, y, rotation per node, body frame) [m, rad],
+            e.g. ``Psi @ q_f``.
+
+        Returns
+        -------
+        ndarray, shape (..., n_elements, 6) [N, N m]
+        """
+        de = self._nodal_element_dofs(d)
+        flat = de.reshape(-1, 6)
+        ed = self.element_data()
+        f = flat @ self.element_stiffness.T
+        for k, dk in enumerate(flat):
+            f[k] += eq.nl_element(np.ascontiguousarray(dk), ed)[1]
+        return f.reshape(de.shape)
+
+    def element_axes(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The axes in which each element's axial force, shear and moments are resolved.
+
+        Von Karman: the body axes (the theory's displacements are measured
+        along them): direction (1, 0) and length Le.
+
+        Parameters
+        ----------
+        d : ndarray, shape (..., ndof)
+
+        Returns
+        -------
+        c, s, length : ndarray, each shape (..., n_elements)
+            cos, sin of the element axis in the body frame [-] and its length [m].
+        """
+        shape = self._nodal_element_dofs(d).shape[:-1]
+        return np.ones(shape), np.zeros(shape), np.full(shape, self.element_length)
+
 
 class VonKarman(BeamEnergy):
     """Von Karman (second-order axial strain) energy of a body on its basis.
@@ -367,6 +424,29 @@ class ExactBeam(BeamEnergy):
         ke = self.element_stiffness
         t = self.local_deformations(qf)[:, 1:]
         return t @ np.array([[ke[2, 2], ke[2, 5]], [ke[2, 5], ke[2, 2]]])
+
+    def element_axes(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The co-rotational axes of every element: its chord (``equations.cr_local``).
+
+        The element's end forces (``element_end_forces``, the gradient of the
+        co-rotational energy) resolve along the chord into the local axial
+        force N = EA eps (eps the element's membrane strain, chord stretch
+        plus the shallow-arch term of ``cr_element``) and the shear
+        (M1 + M2) / l across it.
+
+        Parameters
+        ----------
+        d : ndarray, shape (..., ndof)
+
+        Returns
+        -------
+        c, s, length : ndarray, each shape (..., n_elements)
+            cos, sin of the chord in the body frame [-] and the chord length l [m].
+        """
+        de = self._nodal_element_dofs(d)
+        out = np.array([eq.cr_local(dk, self.element_length)[:3] for dk in de.reshape(-1, 6)])
+        out = out.reshape(*de.shape[:-1], 3)
+        return out[..., 1], out[..., 2], out[..., 0]
 
 
 THEORIES = ("linear", "von-karman", "exact")

@@ -23,23 +23,37 @@ straight along body x)::
     reference_position   (n, 3) R + A s0_j, the undeformed node carried by the frame [m]
     velocity             (n, 3) r_j' = R' + B s_j theta' + A u_j' (global) [m/s]
 
-Cell data of a flexible body (one value per element; sign convention below)::
+Cell data of a flexible body (one value per element; sign convention below),
+in the beam theory of the body (``beams_from_model`` hands the exporter each
+body's ``FlexibleBody.stiffening``; a plain ``Beam`` means the linear theory)::
 
     axial_force          N  [N]    > 0 tension
-    shear_force          V  [N]    V = dM/dx
+    shear_force          V  [N]    V = dM/dx = (M(Le) - M(0)) / l
     bending_moment_start M(0) [N m]  at the element's first node
     bending_moment_end   M(Le) [N m] at its second node
     max_bending_stress   max(|M(0)|, |M(Le)|) c / I [Pa]   (c = section.depth)
     max_normal_stress    |N| / A + max_bending_stress [Pa] (outer fibre)
 
-Sign convention: element end forces f = k_e u_e (the forces ON the element BY
-its nodes, body axes, DOFs u1 v1 r1 u2 v2 r2); N = f[3] = -f[0];
+Sign convention: element end forces f = dU_e/du_e, the gradient of the
+element's elastic energy in the body's theory (the forces ON the element BY
+its nodes, body axes, DOFs u1 v1 r1 u2 v2 r2; ``BeamEnergy.element_end_forces``
+evaluates the element function of the energy and the DAE, so there is one
+strain measure): linear f = k_e u_e. They are resolved in the element's axes
+(``element_axes``: the body axes for linear and von Karman, the chord for the
+exact theory), direction (c, s) and length l: N = c f[3] + s f[4];
 M = EI w'' (positive sagging: the +y fibre in compression, the -y fibre in
-tension), so M(0) = -f[2], M(Le) = f[5], V = f[1] = -f[4]. The end forces are
-exact for an element loaded only at its nodes, as with the lumped mass matrix
-(inertia, gravity and point loads all act at nodes); with the consistent mass
-the element's own distributed inertia is not in k_e u_e and the moments are
-the nodal-load approximation.
+tension), so M(0) = -f[2], M(Le) = f[5], V = (M(Le) - M(0)) / l. So
+linear: N = EA u' (= f[3] = -f[0]), V = f[1] = -f[4]; von Karman:
+N = EA (u'_e + mean_e v'^2/2), the element's membrane strain as the energy
+takes it (its mean; also with ``membrane="pointwise"``, the element's mean
+axial force), and V the shear across the element's chord to first order
+(f[1] is the body-y force, which also carries N v'); exact: the
+co-rotational element's local axial force EA eps and end moments (what
+``cr_element`` writes), V across the chord. The end forces are exact for an
+element loaded only at its nodes, as with the lumped mass matrix (inertia,
+gravity and point loads all act at nodes); with the consistent mass the
+element's own distributed inertia is not in them and the moments are the
+nodal-load approximation.
 
 A rigid body's point data: ``velocity`` (R' + B s theta') [m/s]. Files::
 
@@ -62,6 +76,7 @@ import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, ModelError
 from flexdae.fem.beam import Beam
+from flexdae.modes.stiffening import BeamEnergy
 
 logger = logging.getLogger(__name__)
 
@@ -110,12 +125,15 @@ class Part:
 
 
 # -- element forces --------------------------------------------------------------------
-def element_forces(beam: Beam, u: np.ndarray) -> dict[str, np.ndarray]:
+def element_forces(beam: Beam | BeamEnergy, u: np.ndarray) -> dict[str, np.ndarray]:
     """Internal forces of every element from the elastic nodal displacements.
 
     Parameters
     ----------
-    beam : flexdae.fe.Beam
+    beam : flexdae.fe.Beam or flexdae.modes.stiffening.BeamEnergy
+        A ``Beam``: the linear theory (f = k_e u_e). The body's nonlinear
+        energy (``FlexibleBody.stiffening``: ``VonKarman``, ``ExactBeam``; what
+        ``beams_from_model`` returns for such bodies): the forces of that theory.
     u : ndarray, shape (..., ndof)
         Full nodal DOF vectors [u1 v1 r1 u2 v2 r2 ...] in the body frame [m, rad].
 
@@ -124,35 +142,58 @@ def element_forces(beam: Beam, u: np.ndarray) -> dict[str, np.ndarray]:
     dict of ndarray, each shape (..., elements)
         ``axial_force`` [N], ``shear_force`` [N], ``bending_moment_start``,
         ``bending_moment_end`` [N m], ``max_bending_stress``,
-        ``max_normal_stress`` [Pa]; sign convention in the module docstring
-        (f = k_e u_e, Przemieniecki 1968; N > 0 tension, M = EI w'' > 0 sagging).
+        ``max_normal_stress`` [Pa]; sign convention and the axes of each
+        theory in the module docstring (N > 0 tension, M = EI w'' > 0 sagging).
     """
+    energy = beam if isinstance(beam, BeamEnergy) else None
+    if energy is not None:
+        beam = energy.modes.beam
+    if not isinstance(beam, Beam):
+        raise InputError(
+            "element_forces: beam must be a flexdae.Beam (linear theory) or a body's "
+            f"BeamEnergy (FlexibleBody.stiffening), got {type(beam).__name__} {beam!r:.60}"
+        )
     u = np.asarray(u, dtype=float)
     if u.shape[-1] != beam.ndof:
         raise InputError(
             f"element_forces: u has {u.shape[-1]} DOFs per state, the beam has {beam.ndof} "
             f"({beam.n_nodes} nodes x 3)"
         )
-    ue = u[..., beam.element_dofs()]  # (..., ne, 6)
-    f = ue @ beam.element_stiffness().T  # k_e symmetric; rows of f = k_e u_e
+    if energy is None:
+        f = u[..., beam.element_dofs()] @ beam.element_stiffness().T  # k_e symmetric
+        c, s, length = 1.0, 0.0, beam.element_length  # body axes
+    else:
+        f = energy.element_end_forces(u)
+        c, s, length = energy.element_axes(u)
     sec = beam.section
+    axial = c * f[..., 3] + s * f[..., 4]
     m0, m1 = -f[..., 2], f[..., 5]
     bending = np.maximum(np.abs(m0), np.abs(m1)) * sec.depth / sec.second_moment
     return {
-        "axial_force": f[..., 3],
-        "shear_force": f[..., 1],
+        "axial_force": axial,
+        "shear_force": (m1 - m0) / length,
         "bending_moment_start": m0,
         "bending_moment_end": m1,
         "max_bending_stress": bending,
-        "max_normal_stress": np.abs(f[..., 3]) / sec.area + bending,
+        "max_normal_stress": np.abs(axial) / sec.area + bending,
     }
 
 
-def beams_from_model(model) -> dict[str, Beam]:
-    """``{body name: Beam}`` of every flexible body of a ``flexdae.Model``."""
+def beams_from_model(model) -> dict[str, Beam | BeamEnergy]:
+    """What ``element_forces`` needs of every flexible body of a ``flexdae.Model``.
+
+    ``{body name: Beam}`` for a body of the linear theory, ``{body name:
+    BeamEnergy}`` (its ``stiffening``: ``VonKarman`` or ``ExactBeam``, which
+    carries the beam as ``.modes.beam``) for the others, so that exported
+    forces and stresses follow each body's ``beam_theory``.
+    """
     from flexdae.mbs.bodies import FlexibleBody
 
-    return {b.name: b.beam for b in model.bodies if isinstance(b, FlexibleBody)}
+    return {
+        b.name: b.beam if b.stiffening is None else b.stiffening
+        for b in model.bodies
+        if isinstance(b, FlexibleBody)
+    }
 
 
 # -- snapshots -------------------------------------------------------------------------
@@ -222,8 +263,13 @@ class _Exporter:
                 raise ModelError(f"beams: results have no body {name!r} (bodies: {sorted(bodies)})")
             if bodies[name].kind != "flexible":
                 raise ModelError(f"beams: body {name!r} is rigid; give beams of flexible bodies")
+            if isinstance(beam, BeamEnergy):
+                beam = beam.modes.beam
             if not isinstance(beam, Beam):
-                raise InputError(f"beams[{name!r}] must be a flexdae.Beam, got {beam!r}")
+                raise InputError(
+                    f"beams[{name!r}] must be a flexdae.Beam or the body's BeamEnergy "
+                    f"(beams_from_model), got {beam!r}"
+                )
             if beam.ndof != bodies[name].Psi.shape[0]:
                 raise ModelError(
                     f"beams[{name!r}] has {beam.ndof} DOFs, the body's mode matrix "
@@ -324,9 +370,11 @@ def snapshot(results, k: int, *, beams=None, geometry=None) -> dict[str, Part]:
     results : flexdae.Results
     k : int
         Index into ``results.t``.
-    beams : dict[str, flexdae.Beam], optional
-        Beams of the flexible bodies (``beams_from_model``); without a body's
-        beam its element forces are not computed.
+    beams : dict[str, flexdae.Beam or BeamEnergy], optional
+        Beams of the flexible bodies, or their nonlinear energies for bodies of
+        the von Karman or exact theory (``beams_from_model``; see
+        ``element_forces``); without a body's entry its element forces are not
+        computed.
     geometry : dict[str, array_like], optional
         ``{rigid body: body-frame points (k, 2)}`` drawn as a polyline (or a
         list of polylines); ``"ground"``: global points.
@@ -422,8 +470,9 @@ def export_vtu(
     results : flexdae.Results
     outdir : path-like
         Created if missing; gets ``<name>.pvd`` and the folder ``<name>/``.
-    beams : dict[str, flexdae.Beam], optional
-        For the element forces and stresses (``beams_from_model(model)``).
+    beams : dict[str, flexdae.Beam or BeamEnergy], optional
+        For the element forces and stresses in each body's beam theory
+        (``beams_from_model(model)``; see ``snapshot``).
     geometry : dict[str, array_like], optional
         Rigid-body polylines in body coordinates and ``"ground"`` in global
         coordinates (see ``snapshot``).
