@@ -79,8 +79,17 @@ Probes (hub = body frame):
     tip_transverse  tip displacement along body y [m], > 0 ahead of the rotation
                     (the beam lags, < 0, while it spins up)
     tip_axial       tip displacement along body x [m], > 0 for elongation
-    axial_stretch   elongation of the beam axis, u(L) + int_0^L v'^2/2 dx [m]
-                    (tip_axial less the foreshortening by bending)
+    axial_stretch   elongation of the beam axis in the body's theory [m]:
+                    int_0^L eps dx = sum_e N_e Le / EA, eps the membrane strain
+                    the elastic energy uses (``axial_stretch``): linear u(L);
+                    von Karman u(L) + int v'^2/2 (tip_axial less the
+                    foreshortening by bending); exact the change of the arc
+                    length of the deformed axis (each element's chord
+                    stretch plus its shallow-arch bow, the co-rotational
+                    measure). With beam_theory=exact at Os = 10 the von Karman
+                    formula read -6.9 mm at the peak lag (the section angles
+                    are not slopes there); this measure stays >= 0 (min
+                    -2e-8 m) and peaks at 1.354 mm
     hub_torque      torque of the driver on the beam about +Z [N m]
 
 Run: ``flexdae run cases/spin_up_beam.py --set spin_rate=10 --out out/spin10``.
@@ -92,7 +101,8 @@ import numpy as np
 
 import flexdae as fd
 from flexdae.modes.sets import parse_set
-from flexdae.modes.stiffening import GAUSS_W, GAUSS_XI, slope_matrices
+from flexdae.modes.stiffening import beam_energy
+from flexdae.post.export import element_forces
 from flexdae.scene import Parameter
 
 # -- Kane, Ryan & Banerjee (1987) ---------------------------------------------
@@ -329,43 +339,101 @@ def build(**params) -> fd.Model:
 
 
 def probes(results: fd.Results) -> dict:
-    """Tip deflection in the hub frame, axial stretch and hub torque (module docstring)."""
+    """Tip deflection in the hub frame, axial stretch and hub torque (module docstring).
+
+    The axial stretch needs the beam's theory: ``results.bodies["beam"].beam_theory``,
+    which ``run`` records.
+
+    Raises
+    ------
+    InputError
+        If the results do not record the beam's theory (results of
+        ``fd.simulate`` called directly: ``results.with_beam_theories({"beam": ...})``).
+    """
+    theory = results.bodies["beam"].beam_theory
+    if theory is None:
+        raise fd.InputError(
+            "spin_up_beam.probes: the results do not record the beam's theory, which the "
+            "axial stretch needs; run the case with spin_up_beam.run(), or give it with "
+            "results.with_beam_theories({'beam': 'von-karman'}) (or 'exact', 'linear')"
+        )
     tip = results.deformation("beam")[:, -1, :]
     return {
         "tip_transverse": tip[:, 1],
         "tip_axial": tip[:, 0],
-        "axial_stretch": tip[:, 0] + foreshortening(results.nodal_displacements("beam")),
+        "axial_stretch": axial_stretch(results.nodal_displacements("beam"), theory),
         "hub_torque": results.reaction_moment("spin", on="beam"),
     }
 
 
-def foreshortening(u: np.ndarray) -> np.ndarray:
-    """int_0^L v'^2/2 dx of nodal DOF vectors u, shape (T, 3 n) -> (T,) [m].
+def axial_stretch(u: np.ndarray, beam_theory: str) -> np.ndarray:
+    """Elongation of the beam axis in the beam's theory, int_0^L eps dx [m].
 
-    v' from the cubic Hermite interpolant of each element's (v, r) DOFs, the
-    interpolant of the elements' energy; 5-point Gauss rule (exact).
+    eps is the membrane strain of the elastic energy of ``beam_theory``, taken
+    from the element axial forces the export reports (``element_forces``: the
+    gradient of the element energy, N_e = EA eps_e), so the stretch is
+    sum_e N_e Le / EA:
+
+    - ``"linear"``: u(L) (strain u');
+    - ``"von-karman"``: u(L) + int_0^L v'^2/2 dx (strain u' + v'^2/2 as its
+      element mean, exact for the Hermite slopes): tip_axial less the
+      foreshortening by bending;
+    - ``"exact"``: sum_e (l_e - Le) + Le (2 t1^2 - t1 t2 + 2 t2^2) / 30, each
+      element's chord stretch plus the bow of its local cubic over the chord
+      (t1, t2 the section angles relative to the chord): the change of the
+      arc length of the deformed axis relative to the body frame, to O(t^4)
+      per element (``equations.cr_element``).
+
+    The meaning of the nodal DOFs differs between theories at large
+    deflection (a rotation DOF is the slope v' for von Karman, the section
+    angle for the exact theory), so one formula cannot serve both: the von
+    Karman one reads -6.9 mm on the exact beam at Os = 10, the exact one
+    +25 mm on the von Karman beam (whose u misses the u'^2/2 of the true
+    length), where each theory's own measure reads at most 1.36 mm.
+
+    Parameters
+    ----------
+    u : ndarray, shape (..., 3 n)
+        Full nodal DOF vectors of the beam in the body frame [m, rad].
+    beam_theory : {"linear", "von-karman", "exact"}
+
+    Returns
+    -------
+    ndarray, shape (...,) [m]
     """
-    n = u.shape[1] // 3
-    h = LENGTH / (n - 1)
-    _, bv = slope_matrices(GAUSS_XI, h)  # (5, 6) per element DOFs u1 v1 r1 u2 v2 r2
-    dofs = 3 * np.arange(n - 1)[:, None] + np.arange(6)[None, :]
-    slopes = np.einsum("gi,tei->teg", bv, u[:, dofs])
-    return 0.5 * h * np.einsum("teg,g->t", slopes**2, GAUSS_W)
+    u = np.asarray(u, dtype=float)
+    beam = fd.Beam(LENGTH, u.shape[-1] // 3 - 1, section(), fd.Material(YOUNGS_MODULUS, DENSITY))
+    theory = fd.errors.check_choice("spin_up_beam", "beam_theory", beam_theory, fd.BEAM_THEORIES)
+    nodal = fd.mode_set(beam, "Nodal", reference="cantilever", rotations="coordinates")
+    energy = beam_energy(nodal, theory)
+    N = element_forces(beam if energy is None else energy, u)["axial_force"]
+    return N.sum(axis=-1) * beam.element_length / (YOUNGS_MODULUS * AREA)
 
 
 def run(progress=None, **params) -> fd.Results:
-    """Build and simulate with the solver parameters taken from ``params``."""
+    """Build and simulate with the solver parameters taken from ``params``.
+
+    The results (also the partial ones of a ``SolverError``) record the beam's
+    theory (``Results.with_beam_theories``), which ``probes`` needs.
+    """
     p = fd.scene.resolve(PARAMETERS, params, "spin_up_beam")
     model = build(**p)
-    return fd.simulate(
-        model,
-        p["t_end"],
-        formulation=p["formulation"],
-        rtol=p["rtol"],
-        dt_out=p["dt_out"],
-        divergence_bound=p["divergence_bound"],
-        progress=progress,
-    )
+    theory = {b.name: b.beam_theory for b in model.bodies if isinstance(b, fd.FlexibleBody)}
+    try:
+        res = fd.simulate(
+            model,
+            p["t_end"],
+            formulation=p["formulation"],
+            rtol=p["rtol"],
+            dt_out=p["dt_out"],
+            divergence_bound=p["divergence_bound"],
+            progress=progress,
+        )
+    except fd.SolverError as err:
+        if err.results is not None:
+            err.results = err.results.with_beam_theories(theory)
+        raise
+    return res.with_beam_theories(theory)
 
 
 # -- what the studies need -------------------------------------------------------

@@ -12,6 +12,8 @@ Closed forms and independent references:
   is the rigid beam's J alpha, J = rho A L^3 / 3;
 - constant spin: the beam axis stretches by rho omega^2 L^3 / (3E) (linear
   axial theory) and the transverse deflection oscillates about zero;
+- the axial stretch in each theory: a uniformly stretched circular arc (its
+  arc-length change, exact theory) and u(L) + int v'^2/2 (von Karman);
 - slow spin-up at 4 rad/s, where the centrifugal tension matters: the
   quasi-static deflection of the spinning beam with its geometric stiffness
   (``rotating_quasi_static_tip_deflection``, plain numpy).
@@ -94,6 +96,96 @@ def test_axial_modes_build_the_basis():
         sb.coordinate_set("3N1C", "all", 11)
     with pytest.raises(fd.InputError, match="axial_modes"):
         sb.coordinate_set("3N", "some", 11)
+
+
+# ---------------------------------------------------------------------------
+# the axial stretch probe, in the beam's theory
+# ---------------------------------------------------------------------------
+def stretched_arc(elements: int, phi: float, eps: float) -> np.ndarray:
+    """Nodal DOFs (body frame) of the beam bent into a circular arc of tip angle phi
+    whose axis is stretched uniformly by eps: arc length (1 + eps) L, radius
+    R = (1 + eps) L / phi, node j at R (sin th_j, 1 - cos th_j), section angle th_j =
+    phi s_j / L (clamped root along body x)."""
+    s = np.linspace(0.0, L, elements + 1)
+    R, th = (1 + eps) * L / phi, phi * s / L
+    u = np.zeros(3 * (elements + 1))
+    u[0::3], u[1::3], u[2::3] = R * np.sin(th) - s, R * (1 - np.cos(th)), th
+    return u
+
+
+def test_exact_axial_stretch_is_the_arc_length_change():
+    """A stretched arc (tip angle 1 rad, eps = 1e-4, 10 elements): the exact theory's
+    stretch is eps L = 1 mm to 5e-4 of it (measured 1.0e-4; 20 and 40 elements
+    7e-5, 2.4e-5); the von Karman formula u(L) + int v'^2/2, which takes the section
+    angles for slopes, reads -0.216 m and the linear u(L) -1.58 m. A straight
+    stretch u = eps x reads eps L in all three theories (to 1e-12)."""
+    eps = 1e-4
+    u = stretched_arc(10, 1.0, eps)
+    assert sb.axial_stretch(u, "exact") == pytest.approx(eps * L, rel=5e-4)
+    assert sb.axial_stretch(u, "von-karman") < -0.2
+    assert sb.axial_stretch(u, "linear") == pytest.approx(u[-3], rel=1e-12)
+    straight = np.zeros_like(u)
+    straight[0::3] = eps * np.linspace(0.0, L, 11)
+    for theory in fd.BEAM_THEORIES:
+        assert sb.axial_stretch(straight, theory) == pytest.approx(eps * L, rel=1e-12)
+
+
+def test_von_karman_axial_stretch_is_tip_axial_plus_foreshortening():
+    """For von Karman the stretch is u(L) + int_0^L v'^2/2 dx (what the probe computed
+    before it followed the theory), v' written here from the cubic Hermite shape
+    functions and integrated with 4-point Gauss (exact): equal to 1e-12 on a
+    deflected state with slopes up to 0.3."""
+    n = 10
+    h = L / n
+    x = np.linspace(0.0, L, n + 1)
+    u = np.zeros(3 * (n + 1))
+    u[1::3] = 0.3 * L / np.pi * (1 - np.cos(np.pi * x / (2 * L))) * 2
+    u[2::3] = 0.3 * np.sin(np.pi * x / (2 * L))
+    u[0::3] = -1e-3 * x**2 / L
+    g, w = np.polynomial.legendre.leggauss(4)
+    t = 0.5 * (g + 1)
+    dH = np.stack([-6 * t + 6 * t**2, 1 - 4 * t + 3 * t**2, 6 * t - 6 * t**2, 3 * t**2 - 2 * t])
+    fore = 0.0
+    for e in range(n):
+        v1, r1, v2, r2 = u[3 * e + 1], u[3 * e + 2], u[3 * e + 4], u[3 * e + 5]
+        slope = (dH[0] * v1 + h * dH[1] * r1 + dH[2] * v2 + h * dH[3] * r2) / h
+        fore += 0.5 * h * (0.5 * w) @ slope**2
+    assert sb.axial_stretch(u, "von-karman") == pytest.approx(u[-3] + fore, rel=1e-12)
+
+
+def test_exact_spin_up_at_10_rad_s_stretches_the_axis_without_the_false_shortening(tmp_path):
+    """beam_theory=exact, Os = 10 rad/s (default 3N + every axial DOF, 20 s). The
+    centrifugal tension keeps the axis stretched all along: the probe stays above
+    -1e-6 m (measured min -2.4e-8 m) and below 1.05 rho Os^2 L^3/(3E) = 1.404e-3 m
+    (measured max 1.354e-3 m); after the spin-up it averages the closed form within
+    2 % (measured +0.53 %). The von Karman formula on the same nodal displacements
+    reads -6.9 mm at the peak lag (asserted < -5 mm): the value issue 12 reported.
+    The results record the theory, also through results.h5 (``flexdae run``)."""
+    res, pr = run(spin_rate=10.0, beam_theory="exact")
+    assert res.success and res.bodies["beam"].beam_theory == "exact"
+    steady = sb.steady_tip_elongation(10.0)
+    stretch = pr["axial_stretch"]
+    assert stretch.min() > -1e-6
+    assert stretch.max() < 1.05 * steady
+    assert stretch[res.t > 15.0].mean() == pytest.approx(steady, rel=0.02)
+    vk_formula = sb.axial_stretch(res.nodal_displacements("beam"), "von-karman")
+    assert vk_formula.min() < -5e-3
+    res.save(tmp_path / "results.h5")
+    back = fd.Results.load(tmp_path / "results.h5")
+    assert back.bodies["beam"].beam_theory == "exact"
+    np.testing.assert_array_equal(sb.probes(back)["axial_stretch"], stretch)
+
+
+def test_probes_need_the_recorded_theory():
+    """Results of fd.simulate called directly do not record the theory: the probe
+    says how to give it instead of guessing."""
+    res = fd.simulate(sb.build(spin_rate=1.0), 0.05, dt_out=0.01)
+    with pytest.raises(fd.InputError, match="with_beam_theories"):
+        sb.probes(res)
+    pr = sb.probes(res.with_beam_theories({"beam": "von-karman"}))
+    assert pr["axial_stretch"].shape == res.t.shape
+    with pytest.raises(fd.InputError, match="beam theory"):
+        res.with_beam_theories({"beam": "exakt"})
 
 
 # ---------------------------------------------------------------------------

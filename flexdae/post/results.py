@@ -18,7 +18,9 @@ HDF5 schema (``Results.save``; h5py)::
     /lam                  (T, nc)     multipliers (from the index-1 system)
     /mu                   (T, nc)     GGL multipliers (GGL only)
     /layout               attrs: coord_names, row_names (JSON lists)
-    /bodies/<name>        attrs: slice (start, stop), kind
+    /bodies/<name>        attrs: slice (start, stop), kind, labels (JSON),
+                                 beam_theory (optional: flexible bodies whose
+                                 theory was recorded)
                           Psi (ndof, m), x0 (n,) for flexible bodies
     /joints/<name>        attrs: slice, bodies (JSON list)
     /joints/<name>/<body>/force (T, 2) global force ON <body> BY the joint [N]
@@ -59,7 +61,7 @@ from __future__ import annotations
 import enum
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -119,6 +121,11 @@ class BodyInfo:
         Undeformed node abscissae in the body frame [m].
     labels : tuple of str
         Names of the elastic coordinates.
+    beam_theory : {"linear", "von-karman", "exact"} or None
+        The flexible body's elastic energy (``FlexibleBody.beam_theory``), which
+        gives the nodal DOFs their meaning at large deflections (nodal rotations
+        are slopes for von Karman, section angles for the exact theory); None if
+        not recorded (``Results.with_beam_theories``).
     """
 
     name: str
@@ -127,6 +134,7 @@ class BodyInfo:
     Psi: np.ndarray | None = None  # (ndof, m)
     x0: np.ndarray | None = None  # (n_nodes,)
     labels: tuple = ()
+    beam_theory: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "Psi", _frozen(self.Psi))
@@ -243,6 +251,36 @@ class Results:
             raise ModelError(f"body {body!r} is rigid: it has no nodes")
         return self.q[:, b.slice][:, 3:] @ b.Psi.T
 
+    def with_beam_theories(self, theories: dict) -> Results:
+        """A copy whose flexible bodies record their beam theory (``BodyInfo.beam_theory``).
+
+        Parameters
+        ----------
+        theories : dict[str, str]
+            ``{flexible body: "linear" | "von-karman" | "exact"}``, e.g.
+            ``{b.name: b.beam_theory for b in model.bodies if isinstance(b, FlexibleBody)}``.
+
+        Raises
+        ------
+        ModelError
+            A name that is not a flexible body of these results.
+        InputError
+            A theory that is not one of the three.
+        """
+        from flexdae.modes.stiffening import THEORIES
+
+        bodies = dict(self.bodies)
+        for name, theory in theories.items():
+            if self._body(name).kind != "flexible":
+                raise ModelError(f"with_beam_theories: body {name!r} is rigid")
+            if theory not in THEORIES:
+                raise InputError(
+                    f"with_beam_theories: body {name!r}: beam theory must be one of "
+                    f"{THEORIES}, got {theory!r}"
+                )
+            bodies[name] = replace(bodies[name], beam_theory=theory)
+        return replace(self, bodies=bodies)
+
     def deformation(self, body: str) -> np.ndarray:
         """Node translations in the body frame, shape (T, n_nodes, 2) [m]."""
         u = self.nodal_displacements(body)
@@ -342,6 +380,8 @@ class Results:
                 g.attrs["slice"] = (b.slice.start, b.slice.stop)
                 g.attrs["kind"] = b.kind
                 g.attrs["labels"] = json.dumps(list(b.labels))
+                if b.beam_theory is not None:
+                    g.attrs["beam_theory"] = b.beam_theory
                 if b.Psi is not None:
                     g["Psi"] = b.Psi
                     g["x0"] = b.x0
@@ -423,6 +463,7 @@ class Results:
                 r.dataset(g, "Psi") if flexible else None,
                 r.dataset(g, "x0") if flexible else None,
                 tuple(r.json_attr(g, "labels")),
+                str(g.attrs["beam_theory"]) if "beam_theory" in g.attrs else None,
             )
         joints = {}
         for name, g in r.group(h, "joints").items():
