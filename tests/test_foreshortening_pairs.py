@@ -161,3 +161,28 @@ def test_sets_without_dependent_pairs_unchanged(mass, base, n_other, pairs, capl
         assert_axial_shape(ms.Psi[:, n_other + k], expected)
     a = other.Psi[beam.dof("9y"), 0]
     assert ms.Psi[beam.dof("17x"), n_other] == pytest.approx(-(np.pi**2) * a**2 / (4 * L), rel=1e-4)
+
+
+@pytest.mark.parametrize("mass", MASSES)
+def test_zero_pairs_of_a_non_bending_shape_are_skipped_and_the_next_bending_pair_taken(
+    mass, caplog
+):
+    """'1N2C(17x,9y)2F': the shapes are N1, RC(17x) (u ~ x, no bending) and RC(9y).
+    The pairs in order are (N1,N1), (N1,RC(17x)), (RC(17x),RC(17x)), (N1,RC(9y)), ...;
+    the two with RC(17x) have a zero foreshortening (v' = 0) and are skipped, named
+    in one INFO record, and F(N1,RC(9y)) is taken: the set builds with full rank and
+    its F shapes are -1/2 int psi_i' psi_j' of the listed pairs."""
+    beam = rod(16, mass)
+    spec = "1N2C(17x,9y)2F"
+    with caplog.at_level(logging.INFO, logger=LOGGER):
+        ms = mode_set(beam, spec, constraint_dofs=("17x", "9y"))
+    assert ms.labels == ("N1", "RC(17x)", "RC(9y)", "F(N1,N1)", "F(N1,RC(9y))")
+    records = [r for r in caplog.records if r.name == LOGGER]
+    assert len(records) == 1 and records[0].levelno == logging.INFO
+    message = records[0].getMessage()
+    assert "F(N1,RC(17x)), F(RC(17x),RC(17x))" in message and repr(spec) in message
+    assert np.linalg.matrix_rank(ms.Psi) == ms.size == 5
+    other = mode_set(beam, "1N2C(17x,9y)", constraint_dofs=("17x", "9y"))
+    assert np.array_equal(ms.Psi[:, :3], other.Psi)
+    for k, (i, j) in enumerate([(0, 0), (0, 2)]):
+        assert_axial_shape(ms.Psi[:, 3 + k], foreshortening(beam, other.Psi[:, i], other.Psi[:, j]))
