@@ -70,6 +70,9 @@ PARAMETERS = {
     "dt_out": Parameter(1e-5, "s", "output interval"),
     "formulation": Parameter("ggl", "-", "DAE form: ggl (stabilized index 2) or index3"),
     "rtol": Parameter(1e-6, "-", "relative tolerance (atol scaled from it per variable type)"),
+    "max_order": Parameter(
+        5, "-", "highest BDF order of IDA, 1..5 (2: A-stable, for nodal rods at loose rtol)"
+    ),
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
     "beam_theory": Parameter(
         "linear", "-", "elastic energy of the rod: linear (the paper), von-karman or exact"
@@ -218,6 +221,7 @@ def run(progress=None, **params) -> fd.Results:
         p["t_end"],
         formulation=p["formulation"],
         rtol=p["rtol"],
+        max_order=p["max_order"],
         dt_out=p["dt_out"],
         initial=p["initial"],
         progress=progress,

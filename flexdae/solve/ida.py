@@ -36,11 +36,27 @@ what ``"auto"`` takes when numba is installed) or run as plain Python loops
 (``"python"``); both are tested equal to an independent body-by-body oracle
 (tests/oracle.py) to 1e-12.
 
-Other IDA options keep SUNDIALS' defaults: max_order 5 (measured on the
-4-element Nodal rod, GGL, rtol 1e-6: orders 3 and 2 took 5.2x and 0.7x the
-steps of order 5 but 6x and 2.3x its wall time, with 5-7x the Jacobian
-evaluations), first step chosen by IDA. Steps are counted as step attempts,
-from the times of residual calls (``stats["steps"]``).
+Other IDA options keep SUNDIALS' defaults: max_order 5, first step chosen by
+IDA. BDF orders 3-5 are not A-stable: an undamped vibration of frequency w
+stays stable only while h w is below about 0.5, so with order 5 the stiffest
+elastic mode sets the step, whatever rtol (the slider-crank at 2400 rpm, 0.1 s,
+GGL: h w_max = 0.35-0.5 for 1N1C, 2N1C3F, Nodal 4 and Nodal 8; the exact
+consistent Nodal 8 rod, w_max = 2 pi 72 kHz, took 89,908 / 91,384 / 96,604 steps
+at rtol 1e-3 / 1e-4 / 1e-6). Order 2 (``max_order=2``) is A-stable: it damps the
+unresolved modes and its steps follow rtol (7,729 / 31,069 / 412,719). Which
+wins depends on rtol (measured 2026-12-18, same run, max error of the mid-span
+deflection against the exact Nodal 32 rod at rtol 1e-7, or for the linear
+sets against their own run at rtol 1e-9): exact Nodal 8 consistent, order 2 at rtol 1e-4:
+0.23 % in 1.9 s against order 5's 0.20 % in 4.7 s; but at rtol 1e-6 order 2
+took 19.9 s against 5.1 s; the modal sets (1N1C, 1N1C1F, 2N1C3F) and the
+paper's linear lumped Nodal 4 rod were as fast or faster with order 5 at
+every rtol from 1e-3 to 1e-6 for the same error (1N1C at rtol 1e-4: order 2
+4.4 % off, order 5 0.08 %). Hence the default stays 5, and nodal rods at
+loose tolerances take ``max_order=2`` (README, "Geometrically exact beams").
+The older measurement on the 4-element linear Nodal rod at rtol 1e-6 (orders 3
+and 2: 5.2x and 0.7x the steps of order 5, 6x and 2.3x its wall time) agrees.
+Steps are counted as step attempts, from the times of residual calls
+(``stats["steps"]``).
 
 Absolute tolerances per variable type (``tolerances``), from ``rtol`` and
 the model's length scale L (largest body size), with the coordinate types
