@@ -188,7 +188,7 @@ def test_rigid_rotation_is_objective():
     d[2::3] = 0.6 * rng.uniform(-1, 1, beam.n_nodes)
 
     def energy_force(dd):
-        e, f = eq.nl_projected(Psi, beam.elements, ed, dd)
+        e, f = eq.nl_projected(Psi, eq.basis_selection(Psi), beam.elements, ed, dd)
         return e + 0.5 * dd @ K @ dd, f + K @ dd
 
     U0, f0 = energy_force(d)
@@ -235,7 +235,7 @@ def test_rate_rows_derivative_against_differences():
     rng = np.random.default_rng(3)
     q = 0.05 * rng.standard_normal(modes.size)
     v = rng.standard_normal(modes.size)
-    args = (en.Psi, en.elements, en.element_data())
+    args = (en.Psi, en.sel, en.elements, en.element_data())
     rate, D = eq.nl_projected_rate(*args, q, v, True)
     np.testing.assert_allclose(rate, en.tangent(q) @ v, rtol=1e-12, atol=1e-12 * abs(rate).max())
     h = 1e-7
@@ -248,6 +248,35 @@ def test_rate_rows_derivative_against_differences():
             - eq.nl_projected_rate(*args, qm, v, False)[0]
         ) / (2 * h)
         np.testing.assert_allclose(D[:, j], fd_col, rtol=1e-5, atol=1e-6 * abs(D).max())
+
+
+@pytest.mark.parametrize("mass", ["lumped", "consistent"])
+def test_nodal_basis_gathered_equals_the_dense_projection(mass):
+    """A nodal basis is applied as a gather/scatter (``equations.basis_selection``);
+    applied as the dense matrix Psi it is, energy, force, tangent and the rate rows
+    agree to round-off (1e-12 relative), and a modal basis is recognised as dense."""
+    beam, modes = cantilever(6, mass, "coordinates")
+    en = ExactBeam(modes)
+    assert (en.sel >= -1).all() and (en.sel >= 0).sum() == modes.size
+    dense = np.full_like(en.sel, eq.DENSE_BASIS)
+    rng = np.random.default_rng(11)
+    q = 0.05 * rng.standard_normal(modes.size)
+    v = rng.standard_normal(modes.size)
+    ed = en.element_data()
+    sel_a, sel_b = en.sel, dense
+    ea, fa = eq.nl_projected(en.Psi, sel_a, en.elements, ed, q)
+    eb, fb = eq.nl_projected(en.Psi, sel_b, en.elements, ed, q)
+    assert ea == pytest.approx(eb, rel=1e-12)
+    np.testing.assert_allclose(fa, fb, rtol=0, atol=1e-12 * abs(fb).max())
+    Ka = eq.nl_projected_tangent(en.Psi, sel_a, en.elements, ed, q)
+    Kb = eq.nl_projected_tangent(en.Psi, sel_b, en.elements, ed, q)
+    np.testing.assert_allclose(Ka, Kb, rtol=0, atol=1e-12 * abs(Kb).max())
+    ra, Da = eq.nl_projected_rate(en.Psi, sel_a, en.elements, ed, q, v, True)
+    rb, Db = eq.nl_projected_rate(en.Psi, sel_b, en.elements, ed, q, v, True)
+    np.testing.assert_allclose(ra, rb, rtol=0, atol=1e-12 * abs(rb).max())
+    np.testing.assert_allclose(Da, Db, rtol=0, atol=1e-12 * abs(Db).max())
+    modal = fd.mode_set(beam, "2N", reference="cantilever")
+    assert (eq.basis_selection(modal.Psi) == eq.DENSE_BASIS).all()
 
 
 def test_condensed_lumped_nodal_is_refused_by_the_exact_theory():

@@ -72,6 +72,18 @@ def _erow(E) -> np.ndarray:
     return E[0] + 1j * E[1]
 
 
+def bandwidth(*matrices) -> int:
+    """The half-bandwidth of the union of square matrices' nonzeros (0 for m = 0):
+    ``equations.band``."""
+    bw = 0
+    for A in matrices:
+        A = np.asarray(A)
+        if A.size:
+            i, j = np.nonzero(A)
+            bw = max(bw, int(np.abs(i - j).max(initial=0)))
+    return bw
+
+
 def evaluate(fn, t: np.ndarray, shape: tuple) -> np.ndarray:
     """fn at the times t (T,), each value of ``shape``: one vectorized call where fn
     accepts an array of times and returns the right shape, one call per time otherwise."""
@@ -220,6 +232,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.M_MFF] = _reals(np.concatenate([np.ravel(i.M_ff) for i in inv]))
     F[eq.M_K] = _reals(np.concatenate([np.ravel(b.K) for b in bodies]))
     F[eq.M_D] = _reals(np.concatenate([np.ravel(b.D) for b in bodies]))
+    F[eq.B_BW] = _ints([bandwidth(i.G, i.M_ff, b.K, b.D) for i, b in zip(inv, bodies)])
 
     # points: joint points, then load points, gravity's mass centres, spring ends
     pts: list = []  # (body, s0 complex, E row complex, name)
@@ -296,7 +309,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.T_K] = _reals([s[2] for s in torsions])
     F[eq.T_C] = _reals([s[3] for s in torsions])
     F[eq.T_A0] = _reals([s[4] for s in torsions])
-    bu_all, bv_all, psi_all, ke_all, poff = [], [], [], [], 0
+    bu_all, bv_all, psi_all, sel_all, ke_all, poff = [], [], [], [], [], 0
     for i, b in enumerate(bodies):
         en = getattr(b, "stiffening", None)
         if not isinstance(en, BeamEnergy):
@@ -307,6 +320,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
         bv_all.append(bv.ravel())
         ke_all.append(ke.ravel())
         psi_all.append(en.Psi.ravel())
+        sel_all.append(en.sel)
         poff += en.Psi.size
     F[eq.V_BODY] = _ints([v[0] for v in vks])
     F[eq.V_NE] = _ints([v[1] for v in vks])
@@ -320,6 +334,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.V_KE] = _reals(np.concatenate([np.zeros(0)] + ke_all))
     F[eq.V_GW] = _reals(GAUSS_W)
     F[eq.V_PSI] = _reals(np.concatenate([np.zeros(0)] + psi_all))
+    F[eq.V_SEL] = _ints(np.concatenate([np.zeros(0, int)] + sel_all))
     F[eq.F_MASSLESS] = _ints(np.concatenate([np.zeros(0, int)] + [massless(b) for b in bodies]))
     nc = layout.nc
     F[eq.HEAD] = _ints([layout.nq, nc, nb, npt, len(coords), len(springs), len(torsions), len(vks)])

@@ -109,7 +109,9 @@ V_KIND = 42  # ints (nvk): VON_KARMAN or EXACT
 V_LE = 43  # reals (nvk): element length [m]
 V_KE = 44  # reals (nvk * 36): the linear element stiffness (u1 v1 r1 u2 v2 r2)
 F_MASSLESS = 45  # ints (m_tot): 1 for an elastic coordinate without inertia (``massless_rows``)
-N_FIELDS = 46
+B_BW = 46  # ints (nb): half-bandwidth of the body's G, M_ff, K, D (m - 1: dense; ``band``)
+V_SEL = 47  # ints (sum of the energies' ndof): row map of each basis (``basis_selection``)
+N_FIELDS = 48
 
 
 # -- packed-array access ------------------------------------------------------------
@@ -147,6 +149,44 @@ def point_E(I, Z, k):
     m = ivec(I, B_M)[ivec(I, P_B)[k]]
     o = ivec(I, P_EOFF)[k]
     return zvec(I, Z, P_E)[o : o + m]
+
+
+def band(i, m, bw):
+    """The columns j of row i that a matrix of half-bandwidth bw can hold: range(lo, hi).
+
+    A body's G, M_ff, K and D (field B_BW) are banded for nodal coordinates (the
+    element couplings: bw = 5 for u, v, r per node) and dense for modes (bw = m - 1,
+    the same loops): their products cost O(m bw), so a nodal body's residual grows
+    linearly with its mesh."""
+    lo = i - bw
+    hi = i + bw + 1
+    return max(lo, 0), min(hi, m)
+
+
+def band_matvec(A, x, bw):
+    """A x for a square A (m, m) of half-bandwidth bw."""
+    m = x.size
+    out = np.zeros(m)
+    for i in range(m):
+        lo, hi = band(i, m, bw)
+        acc = 0.0
+        for j in range(lo, hi):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+def band_matvec_t(A, x, bw):
+    """A^T x for a square A (m, m) of half-bandwidth bw."""
+    m = x.size
+    out = np.zeros(m)
+    for i in range(m):
+        lo, hi = band(i, m, bw)
+        acc = 0.0
+        for j in range(lo, hi):
+            acc += A[j, i] * x[j]
+        out[i] = acc
+    return out
 
 
 def matvec(A, x):
@@ -338,40 +378,76 @@ def add_constraint_forces(g, I, R, Z, e, sp, lam):
 
 
 # -- bodies -------------------------------------------------------------------------
-def body_mass(I, R, Z, q):
-    """M(q), (nq, nq), block diagonal by body."""
-    nq = sizes(I)[0]
-    qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
-    mass, J0, c0 = rvec(I, R, B_MASS), rvec(I, R, B_J0), zvec(I, Z, B_C0)
+def body_mass_terms(I, R, Z, q, b):
+    """The entries of body b's block of M(q): M_Rt = B sbar (complex: x, y rows), M_tt,
+    M_Rf = A C (m,) complex and M_tf = b0 + G q_f (m,); M_RR = m I and M_ff are constant."""
+    s, m, f0 = ivec(I, B_QS)[b], ivec(I, B_M)[b], ivec(I, B_FOFF)[b]
+    bw = ivec(I, B_BW)[b]
     Call, csq_all, b0_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ), rvec(I, R, F_B0)
+    th = q[s + 2]
+    eb = np.cos(th) + 1j * np.sin(th)
+    qf = q[s + 3 : s + 3 + m]
+    sbar = zvec(I, Z, B_C0)[b]
+    Mtt = rvec(I, R, B_J0)[b]
+    Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
+    Gq = band_matvec(body_matrix(I, R, M_G, b), qf, bw)
+    AC = np.empty(m, dtype=np.complex128)
+    btf = np.empty(m)
+    for j in range(m):
+        sbar += Call[f0 + j] * qf[j]
+        Mtt += (2 * csq_all[f0 + j] + Mq[j]) * qf[j]
+        AC[j] = eb * Call[f0 + j]
+        btf[j] = b0_all[f0 + j] + Gq[j]
+    return 1j * eb * sbar, Mtt, AC, btf
+
+
+def body_mass(I, R, Z, q):
+    """M(q), (nq, nq), block diagonal by body (``body_mass_terms``)."""
+    nq = sizes(I)[0]
+    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+    mass = rvec(I, R, B_MASS)
     M = np.zeros((nq, nq))
     for b in range(qs.size):
-        s, m, f0 = qs[b], ms[b], foff[b]
-        th = q[s + 2]
-        eb = np.cos(th) + 1j * np.sin(th)
-        Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
-        qf = q[s + 3 : s + 3 + m]
-        sbar = c0[b]
-        Mtt = J0[b]
+        s, m = qs[b], ms[b]
+        Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
+        Mff = body_matrix(I, R, M_MFF, b)
         for j in range(m):
-            sbar += Call[f0 + j] * qf[j]
-        Mq = matvec(Mff, qf)
-        Gq = matvec(G, qf)
-        for j in range(m):
-            Mtt += (2 * csq_all[f0 + j] + Mq[j]) * qf[j]
-            AC = eb * Call[f0 + j]
-            btf = b0_all[f0 + j] + Gq[j]
-            M[s, s + 3 + j] = M[s + 3 + j, s] = AC.real
-            M[s + 1, s + 3 + j] = M[s + 3 + j, s + 1] = AC.imag
-            M[s + 2, s + 3 + j] = M[s + 3 + j, s + 2] = btf
-            for i in range(m):
+            M[s, s + 3 + j] = M[s + 3 + j, s] = AC[j].real
+            M[s + 1, s + 3 + j] = M[s + 3 + j, s + 1] = AC[j].imag
+            M[s + 2, s + 3 + j] = M[s + 3 + j, s + 2] = btf[j]
+            lo, hi = band(j, m, bws[b])
+            for i in range(lo, hi):
                 M[s + 3 + i, s + 3 + j] = Mff[i, j]
-        Bs = 1j * eb * sbar
         M[s, s] = M[s + 1, s + 1] = mass[b]
         M[s, s + 2] = M[s + 2, s] = Bs.real
         M[s + 1, s + 2] = M[s + 2, s + 1] = Bs.imag
         M[s + 2, s + 2] = Mtt
     return M
+
+
+def mass_times(I, R, Z, q, a):
+    """M(q) a, (nq,), without forming M (``body_mass_terms``; O(m bw) per body)."""
+    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+    mass = rvec(I, R, B_MASS)
+    out = np.zeros(sizes(I)[0])
+    for b in range(qs.size):
+        s, m = qs[b], ms[b]
+        Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
+        af = a[s + 3 : s + 3 + m]
+        Ma = band_matvec(body_matrix(I, R, M_MFF, b), af, bws[b])
+        ax, ay, al = a[s], a[s + 1], a[s + 2]
+        x = mass[b] * ax + Bs.real * al
+        y = mass[b] * ay + Bs.imag * al
+        th = Bs.real * ax + Bs.imag * ay + Mtt * al
+        for j in range(m):
+            x += AC[j].real * af[j]
+            y += AC[j].imag * af[j]
+            th += btf[j] * af[j]
+            out[s + 3 + j] = AC[j].real * ax + AC[j].imag * ay + btf[j] * al + Ma[j]
+        out[s] = x
+        out[s + 1] = y
+        out[s + 2] = th
+    return out
 
 
 def body_forces(I, R, Z, q, v):
@@ -386,10 +462,11 @@ def body_forces(I, R, Z, q, v):
         th, w = q[s + 2], v[s + 2]
         eb = np.cos(th) + 1j * np.sin(th)
         qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
-        Mq = matvec(body_matrix(I, R, M_MFF, b), qf)
-        Gv = matvec(body_matrix(I, R, M_G, b), vf)
-        Kq = matvec(body_matrix(I, R, M_K, b), qf)
-        Dv = matvec(body_matrix(I, R, M_D, b), vf)
+        bw = ivec(I, B_BW)[b]
+        Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
+        Gv = band_matvec(body_matrix(I, R, M_G, b), vf, bw)
+        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, bw)
+        Dv = band_matvec(body_matrix(I, R, M_D, b), vf, bw)
         sbar = c0[b]
         Cv = 0j
         Qt = 0.0
@@ -429,9 +506,10 @@ def body_jacobians(I, R, Z, q, v, a):
         qf, vf, af = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m], a[s + 3 : s + 3 + m]
         Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
         K, D = body_matrix(I, R, M_K, b), body_matrix(I, R, M_D, b)
-        Mq, Mv = matvec(Mff, qf), matvec(Mff, vf)
-        Gv = matvec(G, vf)
-        GTa = matvec(G.T, af)
+        bw = ivec(I, B_BW)[b]
+        Mq, Mv = band_matvec(Mff, qf, bw), band_matvec(Mff, vf, bw)
+        Gv = band_matvec(G, vf, bw)
+        GTa = band_matvec_t(G, af, bw)
         h = -1j * np.conj(eb) * aR  # B^T a_R
         sbar = c0[b]
         Caf = 0j
@@ -456,7 +534,8 @@ def body_jacobians(I, R, Z, q, v, a):
             Jx[s + 3 + j, s + 2] = hC
             Jv[s + 2, s + 3 + j] = 2 * w * csq
             Jv[s + 3 + j, s + 2] = -2 * w * csq + 2 * Gv[j]
-            for i in range(m):
+            lo, hi = band(j, m, bw)
+            for i in range(lo, hi):
                 Jx[s + 3 + j, s + 3 + i] = al * G[j, i] - w * w * Mff[j, i] + K[j, i]
                 Jv[s + 3 + j, s + 3 + i] = 2 * w * G[j, i] + D[j, i]
         As = eb * sbar
@@ -486,7 +565,7 @@ def strain_energy(I, R, q):
     for b in range(qs.size):
         s, m = qs[b], ms[b]
         qf = q[s + 3 : s + 3 + m]
-        Kq = matvec(body_matrix(I, R, M_K, b), qf)
+        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, ivec(I, B_BW)[b])
         for j in range(m):
             U += 0.5 * Kq[j] * qf[j]
     for i in range(sizes(I)[7]):
@@ -584,12 +663,18 @@ EXACT = 1
 
 
 def nl_data(I, R, i):
-    """Basis Psi (ndof, m), element count and the element data ``ed`` of nonlinear
-    energy i: (kind, pointwise flag, EA Le, bu and bv (ng, 6), Gauss weights (ng,),
-    element length Le, linear element stiffness ke (6, 6))."""
+    """Basis Psi (ndof, m) and its row map sel (ndof,) (``basis_selection``), element
+    count and the element data ``ed`` of nonlinear energy i: (kind, pointwise flag,
+    EA Le, bu and bv (ng, 6), Gauss weights (ng,), element length Le, linear element
+    stiffness ke (6, 6))."""
     b = ivec(I, V_BODY)[i]
     m = ivec(I, B_M)[b]
-    ne = ivec(I, V_NE)[i]
+    nes = ivec(I, V_NE)
+    ne = nes[i]
+    so = 0
+    for k in range(i):
+        so += 3 * nes[k] + 3
+    sel = ivec(I, V_SEL)[so : so + 3 * ne + 3]
     gw = rvec(I, R, V_GW)
     ng = gw.size
     o = ivec(I, V_POFF)[i]
@@ -599,7 +684,79 @@ def nl_data(I, R, i):
     ke = rvec(I, R, V_KE)[36 * i : 36 * i + 36].reshape((6, 6))
     kind, pointwise = ivec(I, V_KIND)[i], ivec(I, V_POINTWISE)[i]
     ed = (kind, pointwise, rvec(I, R, V_EALE)[i], bu, bv, gw, rvec(I, R, V_LE)[i], ke)
-    return Psi, ne, ed
+    return Psi, sel, ne, ed
+
+
+# A basis is applied through its row map: for nodal coordinates each row of Psi is a
+# unit row or zero, and d = Psi q_f, f = Psi^T f_d, Psi^T K_d Psi become gathers and
+# scatters (O(ndof) instead of O(ndof m)); a modal basis (sel = -2 throughout) is
+# applied as the dense matrix it is.
+DENSE_BASIS = -2
+
+
+def basis_selection(Psi):
+    """Row map of a basis Psi (ndof, m): sel[k] = j if row k is the unit row e_j, -1
+    if it is zero (a held DOF); all DENSE_BASIS if some row is neither."""
+    ndof, m = Psi.shape
+    sel = np.full(ndof, -1, dtype=np.int64)
+    for k in range(ndof):
+        for j in range(m):
+            x = Psi[k, j]
+            if x == 0.0:
+                continue
+            if x != 1.0 or sel[k] != -1:
+                return np.full(ndof, DENSE_BASIS, dtype=np.int64)
+            sel[k] = j
+    return sel
+
+
+def expand(Psi, sel, qf):
+    """d = Psi q_f, (ndof,)."""
+    if sel.size > 0 and sel[0] == DENSE_BASIS:
+        return Psi @ np.ascontiguousarray(qf)
+    d = np.zeros(sel.size)
+    for k in range(sel.size):
+        if sel[k] >= 0:
+            d[k] = qf[sel[k]]
+    return d
+
+
+def project(Psi, sel, fd):
+    """Psi^T f_d, (m,)."""
+    if sel.size > 0 and sel[0] == DENSE_BASIS:
+        return Psi.T @ fd
+    f = np.zeros(Psi.shape[1])
+    for k in range(sel.size):
+        if sel[k] >= 0:
+            f[sel[k]] += fd[k]
+    return f
+
+
+def add_projected(out, Psi, sel, el, ke):
+    """out (m, m) += Psi_e^T ke Psi_e, Psi_e (6, m) the rows of element el's DOFs."""
+    r0 = 3 * el
+    if sel.size > 0 and sel[0] == DENSE_BASIS:
+        m = Psi.shape[1]
+        KP = np.zeros((6, m))
+        for r in range(6):
+            for c in range(6):
+                for j in range(m):
+                    KP[r, j] += ke[r, c] * Psi[r0 + c, j]
+        for r in range(6):
+            for i in range(m):
+                x = Psi[r0 + r, i]
+                if x != 0.0:
+                    for j in range(m):
+                        out[i, j] += x * KP[r, j]
+        return
+    for r in range(6):
+        i = sel[r0 + r]
+        if i < 0:
+            continue
+        for c in range(6):
+            j = sel[r0 + c]
+            if j >= 0:
+                out[i, j] += ke[r, c]
 
 
 def cr_local(de, le):
@@ -713,11 +870,11 @@ def nl_element_tangent(de, ed):
     return vk_element_tangent(de, pointwise, eale, bu, bv, gw)
 
 
-def nl_projected(Psi, ne, ed, qf):
-    """Energy and force (m,) of a nonlinear beam energy on the basis Psi (ndof, m) at
-    the elastic coordinates qf (m,): evaluated element by element on the full mesh at
-    d = Psi q_f and projected, f = Psi^T f_d (a Ritz projection)."""
-    d = Psi @ np.ascontiguousarray(qf)
+def nl_projected(Psi, sel, ne, ed, qf):
+    """Energy and force (m,) of a nonlinear beam energy on the basis Psi (ndof, m), row
+    map sel, at the elastic coordinates qf (m,): evaluated element by element on the
+    full mesh at d = Psi q_f and projected, f = Psi^T f_d (a Ritz projection)."""
+    d = expand(Psi, sel, qf)
     fd = np.zeros(3 * ne + 3)
     energy = 0.0
     for el in range(ne):
@@ -725,26 +882,22 @@ def nl_projected(Psi, ne, ed, qf):
         energy += ee
         for j in range(6):
             fd[3 * el + j] += fe[j]
-    return energy, Psi.T @ fd
+    return energy, project(Psi, sel, fd)
 
 
-def nl_projected_tangent(Psi, ne, ed, qf):
-    """d force / d q_f of ``nl_projected``, (m, m): Psi^T K_d Psi."""
-    d = Psi @ np.ascontiguousarray(qf)
-    ndof = 3 * ne + 3
-    Kd = np.zeros((ndof, ndof))
+def nl_projected_tangent(Psi, sel, ne, ed, qf):
+    """d force / d q_f of ``nl_projected``, (m, m): Psi^T K_d Psi, element by element."""
+    d = expand(Psi, sel, qf)
+    Kt = np.zeros((Psi.shape[1], Psi.shape[1]))
     for el in range(ne):
-        ke = nl_element_tangent(d[3 * el : 3 * el + 6].copy(), ed)
-        for r in range(6):
-            for c in range(6):
-                Kd[3 * el + r, 3 * el + c] += ke[r, c]
-    return Psi.T @ (Kd @ Psi)
+        add_projected(Kt, Psi, sel, el, nl_element_tangent(d[3 * el : 3 * el + 6].copy(), ed))
+    return Kt
 
 
 RATE_STEP = 1e-5  # central-difference step of ``nl_projected_rate``, relative to Le
 
 
-def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
+def nl_projected_rate(Psi, sel, ne, ed, qf, vf, derivative):
     """The rate K_t(q_f) v_f (m,) of the nonlinear force and (with ``derivative``, else
     zeros) its derivative d/dq_f (m, m), for the rows of coordinates without inertia
     (``massless_rows``).
@@ -754,12 +907,13 @@ def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
     one central difference of the element tangent along w_e = (Psi v_f)_e, with
     a step of ``RATE_STEP`` element lengths (translations / Le and rotations
     alike): relative error ~1e-10."""
-    d = Psi @ np.ascontiguousarray(qf)
-    w = Psi @ np.ascontiguousarray(vf)
+    d = expand(Psi, sel, qf)
+    w = expand(Psi, sel, vf)
     le = ed[6]
-    ndof = 3 * ne + 3
-    rate = np.zeros(ndof)
-    Dd = np.zeros((ndof, ndof) if derivative else (0, 0))
+    m = Psi.shape[1]
+    rate = np.zeros(3 * ne + 3)
+    Dq = np.zeros((m, m) if derivative else (0, 0))
+    De = np.empty((6, 6))
     for el in range(ne):
         de = d[3 * el : 3 * el + 6].copy()
         we = w[3 * el : 3 * el + 6].copy()
@@ -775,22 +929,21 @@ def nl_projected_rate(Psi, ne, ed, qf, vf, derivative):
         km = nl_element_tangent(de - h * we, ed)
         for r in range(6):
             for c in range(6):
-                Dd[3 * el + r, 3 * el + c] += (kp[r, c] - km[r, c]) / (2 * h)
-    if not derivative:
-        return Psi.T @ rate, Dd
-    return Psi.T @ rate, Psi.T @ (Dd @ Psi)
+                De[r, c] = (kp[r, c] - km[r, c]) / (2 * h)
+        add_projected(Dq, Psi, sel, el, De)
+    return project(Psi, sel, rate), Dq
 
 
 def nl_force(I, R, i, qf):
     """Energy and force (m,) of the model's nonlinear energy i (``nl_projected``)."""
-    Psi, ne, ed = nl_data(I, R, i)
-    return nl_projected(Psi, ne, ed, qf)
+    Psi, sel, ne, ed = nl_data(I, R, i)
+    return nl_projected(Psi, sel, ne, ed, qf)
 
 
 def nl_tangent(I, R, i, qf):
     """d force / d q_f of the model's nonlinear energy i, (m, m)."""
-    Psi, ne, ed = nl_data(I, R, i)
-    return nl_projected_tangent(Psi, ne, ed, qf)
+    Psi, sel, ne, ed = nl_data(I, R, i)
+    return nl_projected_tangent(Psi, sel, ne, ed, qf)
 
 
 def massless_rows(I, R, q, v, out, jac):
@@ -822,17 +975,17 @@ def massless_rows(I, R, q, v, out, jac):
             continue
         qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
         K = body_matrix(I, R, M_K, b)
-        rate = matvec(K, vf)
+        rate = band_matvec(K, vf, ivec(I, B_BW)[b])
         derivative = Jq.shape[0] > 0  # the residual needs the rate only
         Kt = K.copy() if derivative else K
         Dq = np.zeros((m, m) if derivative else (0, 0))
         for i in range(nvk):
             if vb[i] == b:
-                Psi, ne, ed = nl_data(I, R, i)
-                r_i, D_i = nl_projected_rate(Psi, ne, ed, qf, vf, derivative)
+                Psi, sel, ne, ed = nl_data(I, R, i)
+                r_i, D_i = nl_projected_rate(Psi, sel, ne, ed, qf, vf, derivative)
                 rate += r_i
                 if derivative:
-                    Kt += nl_projected_tangent(Psi, ne, ed, qf)
+                    Kt += nl_projected_tangent(Psi, sel, ne, ed, qf)
                     Dq += D_i
         for j in range(m):
             if ml[f0 + j]:
@@ -991,7 +1144,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         lam = Y[t, 2 * nq : 2 * nq + nc]
         e = frames(I, q)
         r, sp, ev, rv = points(I, Z, q, v, e)
-        Ma = matvec(body_mass(I, R, Z, q), YP[t, nq : 2 * nq])
+        Ma = mass_times(I, R, Z, q, YP[t, nq : 2 * nq])
         F = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
         g = np.zeros(nq)
         add_constraint_forces(g, I, R, Z, e, sp, lam)
@@ -1138,7 +1291,7 @@ def powers(I, R, Z, Q, V, Fg, Fb):
             p_applied[t] -= ct[i] * w * w
         for b in range(qs.size):
             vf = v[qs[b] + 3 : qs[b] + 3 + ms[b]]
-            Dv = matvec(body_matrix(I, R, M_D, b), vf)
+            Dv = band_matvec(body_matrix(I, R, M_D, b), vf, ivec(I, B_BW)[b])
             for j in range(ms[b]):
                 p_damping[t] -= Dv[j] * vf[j]
     return p_applied, p_damping

@@ -191,6 +191,7 @@ class BeamEnergy:
         beam = modes.beam
         self.modes = modes
         self.Psi = np.ascontiguousarray(modes.Psi, dtype=float)
+        self.sel = eq.basis_selection(self.Psi)  # its row map (nodal: a gather)
         self.elements = beam.elements
         self.element_length = beam.element_length
         self.EA = beam.material.youngs_modulus * beam.section.area
@@ -226,17 +227,17 @@ class BeamEnergy:
     def energy(self, qf: np.ndarray) -> float:
         """Strain energy beyond 0.5 qf.K.qf [J]."""
         q = np.asarray(qf, dtype=float)
-        return float(eq.nl_projected(self.Psi, self.elements, self.element_data(), q)[0])
+        return float(eq.nl_projected(self.Psi, self.sel, self.elements, self.element_data(), q)[0])
 
     def force(self, qf: np.ndarray) -> np.ndarray:
         """Internal elastic force beyond K qf, d energy / d qf, shape (m,) [N, N m]."""
         q = np.asarray(qf, dtype=float)
-        return eq.nl_projected(self.Psi, self.elements, self.element_data(), q)[1]
+        return eq.nl_projected(self.Psi, self.sel, self.elements, self.element_data(), q)[1]
 
     def tangent(self, qf: np.ndarray) -> np.ndarray:
         """d force / d qf, shape (m, m), symmetric (dense): Psi^T K_d Psi."""
         q = np.asarray(qf, dtype=float)
-        return eq.nl_projected_tangent(self.Psi, self.elements, self.element_data(), q)
+        return eq.nl_projected_tangent(self.Psi, self.sel, self.elements, self.element_data(), q)
 
     def energy_many(self, QF: np.ndarray) -> np.ndarray:
         """energy() for states QF, shape (T, m) -> (T,) [J]."""
