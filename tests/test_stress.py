@@ -142,7 +142,8 @@ def test_spin_up_beam_linear_model_diverges_cleanly(quick):
         assert stiff["status"] == "ok" and _f(stiff, "t_reached") == pytest.approx(8.0)
 
 
-# -- the runner: timeouts, crashes and raw exceptions become records -------------------
+# -- the runner (flexdae.studies.runner): timeouts, crashes and raw exceptions become records
+# (the same sweep on a Dask cluster: tests/test_runner.py)
 CASE = """
 import os, time
 import flexdae as fd
@@ -186,7 +187,10 @@ def test_runner_records_timeouts_crashes_and_raw_exceptions(tmp_path, monkeypatc
         "flexdae": "solver-error",
         "ok": "rejected",
     }
-    assert "exit code 3" in recs[1]["message"]
+    # the crashing point was run twice (the retry-once rule), then recorded
+    assert [r["attempts"] for r in recs] == [1, 2, 1, 1, 1]
+    assert "exit code 3" in recs[1]["message"] and "retried once" in recs[1]["message"]
     assert "ValueError: a raw error from inside the model" in recs[2]["message"]
+    assert "2 s limit" in recs[0]["message"]
     assert wall < 10  # the hung point was killed at its 2 s limit
     assert "stress_probe_case.py --set mode=hang" in reproduction(recs[0])

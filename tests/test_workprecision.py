@@ -14,9 +14,11 @@ Two kinds of case:
 """
 
 import argparse
+import csv
 import math
 import sys
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -80,7 +82,7 @@ def test_jobs2_gives_the_same_errors(small):
     wp2 = work_precision(
         sc, base_params=SMALL_BASE, grid=SMALL_GRID, reference=small.reference, jobs=2
     )
-    assert wp2.executor.startswith("ProcessPoolExecutor")
+    assert wp2.executor == "2 local processes"
     assert len(wp2.rows) == len(small.rows)
     for a, b in zip(small.rows, wp2.rows):
         assert (a["config"], a["rtol"], a["probe"]) == (b["config"], b["rtol"], b["probe"])
@@ -104,6 +106,9 @@ def test_outputs_written(small, tmp_path):
 FAKE_CASE = textwrap.dedent(
     '''
     """Synthetic case: probes are known functions of time on the grid 0.005 + 0.01 k."""
+    import os
+    import time
+
     import numpy as np
     from flexdae.errors import SolverError
     from flexdae.scene import Parameter, resolve
@@ -113,6 +118,9 @@ FAKE_CASE = textwrap.dedent(
         "t_end": Parameter(1.0, "s", "end time"),
         "fail_rtol": Parameter(0.0, "-", "raise SolverError at this rtol"),
         "fail_below": Parameter(0.0, "-", "raise SolverError below this rtol"),
+        "die_rtol": Parameter(0.0, "-", "end the worker process (os._exit) at this rtol"),
+        "die_marker": Parameter("", "-", "... only if this file does not exist (then made)"),
+        "hang_rtol": Parameter(0.0, "-", "sleep 60 s at this rtol"),
     }
 
     class Res:
@@ -126,10 +134,20 @@ FAKE_CASE = textwrap.dedent(
                           "residual_calls": 1, "jacobian_calls": 1, "n_states": 3}
             self.drift = {"position": np.full(t.size, rtol), "velocity": np.zeros(t.size)}
 
+    def _at(p, key):
+        return abs(p["rtol"] - p[key]) <= 1e-9 * p[key]
+
     def run(progress=None, **params):
         p = resolve(PARAMETERS, params, "wp_fake_case")
-        hit = abs(p["rtol"] - p["fail_rtol"]) <= 1e-9 * p["fail_rtol"]
-        if hit or p["rtol"] < p["fail_below"]:
+        if _at(p, "die_rtol"):
+            if not p["die_marker"]:
+                os._exit(3)
+            if not os.path.exists(p["die_marker"]):
+                open(p["die_marker"], "w").close()
+                os._exit(3)
+        if _at(p, "hang_rtol"):
+            time.sleep(60)
+        if _at(p, "fail_rtol") or p["rtol"] < p["fail_below"]:
             raise SolverError("IDA stopped: too much work (mxstep steps taken)")
         n = int(round(p["t_end"] / 0.01))
         return Res(0.005 + 0.01 * np.arange(n), p["rtol"])
@@ -291,21 +309,107 @@ def test_scheduler_without_dask_is_a_clear_error(fake, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     t = np.linspace(0, 1, 11)
     ref = Reference(t=t, probes={"line": 2 * t + 1}, description="analytic")
-    with pytest.raises(FlexdaeError, match="pip install dask distributed"):
+    with pytest.raises(FlexdaeError, match=r"pip install 'flexdae\[distributed\]'"):
         work_precision(fake, grid={"rtol": [1e-3]}, reference=ref, scheduler="tcp://x:1")
 
 
-def test_dask_local_cluster_gives_the_same_rows(fake, ref_csv):
-    distributed = pytest.importorskip("distributed")
+def _csv_without(path, column) -> list[list[str]]:
+    with open(path) as fh:
+        rows = list(csv.reader(fh))
+    k = rows[0].index(column)
+    return [r[:k] + r[k + 1 :] for r in rows]
+
+
+def test_a_worker_killed_mid_grid_is_run_again_or_recorded_failed(fake, ref_csv, tmp_path):
+    """jobs=2 (one process per point): the point at rtol 1e-4 ends its process on its first
+    attempt and succeeds on the second; the one at 1e-6 always ends it and is recorded as
+    failed after two attempts. The rows of the others are those of an in-process run."""
     one = work_precision(fake, grid=FAKE_GRID, reference=ref_csv)
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as cluster:
-        wp = work_precision(
-            fake, grid=FAKE_GRID, reference=ref_csv, scheduler=cluster.scheduler_address
-        )
-    assert wp.executor.startswith("dask")
+    marker = tmp_path / "died"
+    wp = work_precision(
+        fake,
+        base_params={"die_rtol": 1e-4, "die_marker": str(marker)},
+        grid=FAKE_GRID,
+        reference=ref_csv,
+        jobs=2,
+    )
+    assert marker.exists()
+    assert [r["status"] for r in wp.runs] == ["ok", "ok", "ok"]
+    assert [r["attempts"] for r in wp.runs] == [1, 2, 1]
+    assert "exit code 3" in wp.runs[1]["retry"]
     assert [r["max_abs"] for r in wp.rows] == [r["max_abs"] for r in one.rows]
+    wp.write(tmp_path / "out")
+    assert "Points run twice" in (tmp_path / "out" / "workprecision.md").read_text()
+
+    always = work_precision(
+        fake, base_params={"die_rtol": 1e-6}, grid=FAKE_GRID, reference=ref_csv, jobs=2
+    )
+    status = {r["point"]["rtol"]: (r["status"], r["attempts"]) for r in always.runs}
+    assert status == {1e-2: ("ok", 1), 1e-4: ("ok", 1), 1e-6: ("failed", 2)}
+    msg = always.failed()[0]["message"]
+    assert "exit code 3" in msg and "retried once" in msg
+    assert [r["max_abs"] for r in always.rows[:4]] == [r["max_abs"] for r in one.rows[:4]]
+    always.to_csv(tmp_path / "always.csv")
+    last = list(csv.DictReader((tmp_path / "always.csv").read_text().splitlines()))[-1]
+    assert (last["status"], last["attempts"]) == ("failed", "2")
+    assert "retried once" in last["message"]
+
+
+def test_a_point_over_its_timeout_is_recorded(fake, ref_csv):
+    """jobs=1 with a timeout: one point at a time in its own process; the hung one killed."""
+    t0 = time.perf_counter()
+    wp = work_precision(
+        fake, base_params={"hang_rtol": 1e-4}, grid=FAKE_GRID, reference=ref_csv, timeout=1.5
+    )
+    assert time.perf_counter() - t0 < 15  # not the 60 s the point sleeps
+    assert wp.executor == "1 local process"
+    assert [r["status"] for r in wp.runs] == ["ok", "timeout", "ok"]
+    assert "1.5 s limit" in wp.runs[1]["message"]
+    assert wp.runs[2]["stats"]["wall_time"] == pytest.approx(0.6)  # -0.1 log10(1e-6)
+    assert "## Failed points" in wp.report() and "1.5 s limit" in wp.report()
+
+
+def test_dask_local_cluster_gives_the_same_rows(fake, ref_csv, tmp_path):
+    """On a LocalCluster of 2 worker processes (the scheduler's own reruns off): the point
+    at rtol 1e-4 kills its worker on the first attempt and is run again; the files are
+    those of local processes doing the same, and the errors those of an in-process run."""
+    import dask
+    import distributed
+
+    one = work_precision(fake, grid=FAKE_GRID, reference=ref_csv)
+    local = work_precision(
+        fake,
+        base_params={"die_rtol": 1e-4, "die_marker": str(tmp_path / "local")},
+        grid=FAKE_GRID,
+        reference=ref_csv,
+        jobs=2,
+        out=tmp_path / "local_out",
+    )
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster:
+            wp = work_precision(
+                fake,
+                base_params={"die_rtol": 1e-4, "die_marker": str(tmp_path / "dask")},
+                grid=FAKE_GRID,
+                reference=ref_csv,
+                scheduler=cluster.scheduler_address,
+                out=tmp_path / "dask_out",
+            )
+    assert wp.executor == f"dask scheduler {cluster.scheduler_address}"
+    assert [r["attempts"] for r in wp.runs] == [1, 2, 1]
+    assert "died while running it" in wp.runs[1]["retry"]
+    assert [r["max_abs"] for r in wp.rows] == [r["max_abs"] for r in one.rows]
+    csv_dask = (tmp_path / "dask_out" / "workprecision.csv").read_text()
+    assert csv_dask == (tmp_path / "local_out" / "workprecision.csv").read_text()
+    # and the in-process file differs only in the attempts column
+    in_process = tmp_path / "one.csv"
+    one.to_csv(in_process)
+    assert _csv_without(in_process, "attempts") == _csv_without(
+        tmp_path / "dask_out" / "workprecision.csv", "attempts"
+    )
+    assert local.runs[1]["attempts"] == 2
 
 
 def test_cli(fake, ref_csv, tmp_path, capsys):

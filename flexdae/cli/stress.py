@@ -8,6 +8,7 @@ Examples::
     flexdae stress --jobs 2 --out out/stress                   # every sweep (--full)
     flexdae stress slider_crank --sweep tolerance,singular --formulation ggl
     flexdae stress spin_up_beam --timeout 120
+    flexdae stress --quick --scheduler tcp://10.0.0.5:8786 --out out/stress-quick
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 
 from flexdae.cli.common import parse_list, parse_sets
 from flexdae.errors import InputError
+from flexdae.studies.runner import echo
 
 __all__ = ["add_stress_command", "cmd_stress"]
 
@@ -27,7 +29,7 @@ def cmd_stress(args) -> None:
 
     if args.quick and args.full:
         raise InputError("--quick and --full exclude each other")
-    cases = [c.replace("-", "_") for c in (args.cases or DEFAULT_CASES)]
+    cases = [c if c.endswith(".py") else c.replace("-", "_") for c in args.cases or DEFAULT_CASES]
     if args.cases:  # a case named on the command line must exist and declare sweeps
         for case in cases:
             sweeps_of(case)
@@ -38,11 +40,12 @@ def cmd_stress(args) -> None:
         if rec["status"] != "ok":
             msg = (rec.get("message") or "").strip().splitlines()
             tail = f": {msg[0][:160]}" if msg else ""
-        print(
+        if rec["attempts"] > 1:
+            tail += f" (run twice: {rec['retry']})"
+        echo(
             f"[{rec['done']}/{rec['total']}] {rec['case']} {rec['sweep']} {rec['label']} "
             f"{rec['formulation']}: {rec['status']} ({rec.get('wall_time', float('nan')):.2f} s)"
-            f"{tail}",
-            flush=True,
+            f"{tail}"
         )
 
     st = stress(
@@ -52,15 +55,17 @@ def cmd_stress(args) -> None:
         formulations=parse_list(args.formulation) or ("ggl", "index3"),
         jobs=args.jobs,
         timeout=args.timeout,
+        scheduler=args.scheduler,
         base=base,
         progress=progress,
+        bar=True,
     )
     paths = st.write(Path(args.out))
     print()
     for note in st.notes:
         print(f"note: {note}")
     counts = ", ".join(f"{k} {v}" for k, v in st.by_status().items() if v)
-    print(f"{len(st.records)} points in {st.elapsed:.1f} s ({args.jobs} jobs): {counts}")
+    print(f"{len(st.records)} points in {st.elapsed:.1f} s by {st.executor}: {counts}")
     bad = st.unclean()
     if bad:
         print(f"{len(bad)} points did not end cleanly (see {paths['md']}):")
@@ -77,19 +82,28 @@ def add_stress_command(subparsers) -> None:
         help="sweeps of stiffness, speed, mesh, modes, end time, tolerance, singular cases",
         description=(
             "Run the cases over one-at-a-time sweeps (both formulations), each point in a "
-            "worker process with a wall-time limit, and record for each: status (ok, "
+            "worker process (or on a Dask cluster, --scheduler) with a wall-time limit, and "
+            "record for each: status (ok, "
             "solver-error, rejected, unbounded, unclean, timeout, crashed), error message, "
             "wall time, steps, constraint drift, energy balance error and deflection. Writes "
             "stress.csv, stress.md and the heat map stress.png."
         ),
     )
     s.add_argument(
-        "cases", nargs="*", help="slider_crank, spin_up_beam (default both; missing ones skipped)"
+        "cases",
+        nargs="*",
+        help="slider_crank, spin_up_beam (default both; missing ones skipped) or a case file "
+        "that declares STRESS_SWEEPS",
     )
     g = s.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="a few points per sweep, short runs (CI)")
     g.add_argument("--full", action="store_true", help="every sweep point (the default)")
     s.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel worker processes")
+    s.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask distributed scheduler instead, e.g. tcp://10.0.0.5:8786",
+    )
     s.add_argument(
         "--timeout",
         type=float,

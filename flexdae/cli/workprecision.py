@@ -9,7 +9,7 @@ Examples::
     flexdae workprecision cases/slider_crank.py --coords 1N1C,Nodal --elements 4,8 \\
         --rtol 1e-4,1e-6,1e-8 --set t_end=0.05 --window 0.005
     flexdae workprecision cases/slider_crank.py --reference out/nodal64/probes.csv
-    flexdae workprecision cases/slider_crank.py --scheduler tcp://10.0.0.5:8786
+    flexdae workprecision cases/slider_crank.py --scheduler tcp://10.0.0.5:8786 --timeout 600
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 
 from flexdae.cli.common import load_case, parse_list, parse_sets
 from flexdae.errors import InputError
+from flexdae.studies.runner import echo
 
 __all__ = ["add_workprecision_command", "cmd_workprecision"]
 
@@ -71,10 +72,9 @@ def cmd_workprecision(args) -> None:
         kind, key = rec["key"]
         what = f"reference rtol {key:g}" if kind == "ref" else _point_label(rec["params"])
         tail = "" if rec["status"] == "ok" else f": {rec['message'].splitlines()[0][:160]}"
-        print(
-            f"[{rec['done']}/{rec['total']}] {what}: {rec['status']}, IDA {wall:.3g} s{tail}",
-            flush=True,
-        )
+        if rec["attempts"] > 1:
+            tail += f" (run twice: {rec['retry']})"
+        echo(f"[{rec['done']}/{rec['total']}] {what}: {rec['status']}, IDA {wall:.3g} s{tail}")
 
     wp = work_precision(
         module,
@@ -83,11 +83,13 @@ def cmd_workprecision(args) -> None:
         reference=args.reference,
         jobs=args.jobs,
         scheduler=args.scheduler,
+        timeout=args.timeout,
         repeat=args.repeat,
         cutoff_hz=args.cutoff,
         window=_window(args.window),
         quick=args.quick,
         progress=progress,
+        bar=True,
     )
     paths = wp.write(out)
     print()
@@ -130,7 +132,16 @@ def add_workprecision_command(subparsers) -> None:
     )
     w.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel processes")
     w.add_argument(
-        "--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler instead"
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask distributed scheduler instead, e.g. tcp://10.0.0.5:8786",
+    )
+    w.add_argument(
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="wall-time limit per point [s], recorded as timeout (default: none)",
     )
     w.add_argument(
         "--reference", metavar="FILE", help="CSV with columns t and probe names (default: a run)"

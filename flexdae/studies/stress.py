@@ -20,9 +20,12 @@ records for every point what actually happened:
   deflection relative to the body length.
 
 Every point runs in its own worker process (forked from this one, so the
-compiled residual is shared), at most ``jobs`` at a time; a point that
-exceeds the wall-time limit is killed and recorded as ``timeout``, a worker
-that dies is recorded as ``crashed``: one point never loses the sweep.
+compiled residual is shared), at most ``jobs`` at a time, or on a Dask
+cluster (``scheduler=``), through ``flexdae.studies.runner`` as the
+work-precision grid does: a point that exceeds the wall-time limit is killed
+(on Dask: its worker restarted) and recorded as ``timeout``; a point whose
+worker dies is run once more, then recorded as ``crashed``: one point never
+loses the sweep.
 ``Stress.write(out)`` writes ``stress.csv``, ``stress.md`` (one table per
 sweep, the reproduction command of every point that did not end cleanly)
 and ``stress.png`` (a heat map per sweep: formulation x value, colour log10 of
@@ -312,37 +315,70 @@ def _blank(point: Point, status: str, message: str, wall: float) -> dict:
     }
 
 
+_LOST_STATUS = {"timeout": "timeout", "crashed": "crashed", "raised": "unclean"}
+
+
+def _lost(i, args, why, message, wall) -> dict:
+    """The record of a point the runner lost (``runner.Runner.map``'s ``lost``)."""
+    return _blank(args[0], _LOST_STATUS[why], message, wall)
+
+
 def run_points(
     points: list[Point],
     *,
     jobs: int = 1,
     timeout: float = 300.0,
+    scheduler=None,
     progress: Callable[[dict], None] | None = None,
     warm_up: bool = True,
+    bar: bool = False,
 ) -> list[dict]:
-    """Run ``points`` in worker processes, at most ``jobs`` at a time.
+    """Run ``points`` in worker processes, at most ``jobs`` at a time, or on Dask.
 
-    Each point gets ``timeout`` seconds of wall time; then its process is
-    killed and the point recorded as ``timeout``. A process that ends without
-    sending its record is ``crashed`` (exit code in the message). Records come
-    back in the order of ``points``. ``warm_up`` first runs each case briefly
-    in this process, so that forked workers inherit the compiled residual
-    (measured: 2.7 s of numba loading per fresh worker otherwise).
+    Through ``flexdae.studies.runner``: each point gets ``timeout`` seconds
+    of wall time, then it is recorded as ``timeout`` (a local process is
+    killed; on Dask the point's worker is restarted). A point whose process
+    or Dask worker dies is run once more, then recorded as ``crashed`` (the
+    exit code or the worker in the message); ``attempts`` counts the runs.
+    Records come back in the order of ``points``, the same whoever ran them.
+    ``warm_up`` first runs each case briefly in this process, so that forked
+    workers inherit the compiled residual (measured: 2.7 s of numba loading
+    per fresh worker otherwise; Dask workers load it once each).
     """
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"stress: jobs must be an integer >= 1, got {jobs!r}")
-    if not (isinstance(timeout, int | float) and timeout > 0 and math.isfinite(timeout)):
+    with _runner(jobs, scheduler, timeout) as run:
+        return _run(points, run, progress=progress, warm_up=warm_up, bar=bar)
+
+
+def _runner(jobs, scheduler, timeout) -> runner.Runner:
+    if not (
+        isinstance(timeout, int | float) and not isinstance(timeout, bool) and timeout > 0
+    ) or not math.isfinite(timeout):
         raise InputError(f"stress: timeout must be a positive number of seconds, got {timeout!r}")
-    if warm_up and runner.context().get_start_method() == "fork":
+    # a timeout, so never in-process: each local point in its own process
+    return runner.Runner(jobs=jobs, scheduler=scheduler, timeout=timeout, who="stress")
+
+
+def _run(points, run: runner.Runner, *, progress, warm_up, bar) -> list[dict]:
+    if warm_up and run.client is None and runner.context().get_start_method() == "fork":
         _warm_up(sorted({p.case for p in points}))
 
-    def finish(rec, done, total):
+    def finish(i, rec, done, total):
+        if rec["retry"]:
+            rec["note"] = "; ".join(
+                n for n in (rec.get("note", ""), f"retried: {rec['retry']}") if n
+            )
         if progress is not None:
             progress({**rec, "done": done, "total": total})
 
-    return runner.run_isolated(
-        points, run_point, jobs=jobs, timeout=timeout, lost=_blank, finish=finish
+    records = run.map(
+        [(i, (p,)) for i, p in enumerate(points)],
+        run_point,
+        lost=_lost,
+        finish=finish,
+        bar=bar,
+        desc="stress",
     )
+    return [records[i] for i in range(len(points))]
 
 
 def _warm_up(cases) -> None:
@@ -373,6 +409,9 @@ class Stress:
         Per-point wall-time limit [s].
     elapsed : float
         Wall-clock time of the sweep [s].
+    notes : tuple of str
+    executor : str
+        What ran the points (``runner.Runner.where``).
     """
 
     records: list
@@ -381,6 +420,7 @@ class Stress:
     timeout: float
     elapsed: float
     notes: tuple = field(default_factory=tuple)
+    executor: str = ""
 
     def by_status(self) -> dict:
         out = {s: 0 for s in STATUSES}
@@ -442,6 +482,7 @@ CSV_COLUMNS = (
     "deflection",
     "finite",
     "rss_mb",
+    "attempts",
     "params",
     "message",
     "note",
@@ -461,8 +502,10 @@ def stress(
     formulations=FORMULATIONS,
     jobs: int = 1,
     timeout: float | None = None,
+    scheduler=None,
     base: dict | None = None,
     progress: Callable[[dict], None] | None = None,
+    bar: bool = False,
 ) -> Stress:
     """Run the stress sweeps of ``cases``.
 
@@ -482,10 +525,15 @@ def stress(
         Worker processes run at the same time.
     timeout : float, optional
         Per-point wall-time limit [s]; default 60 (quick) or 300.
+    scheduler : str or distributed.Client, optional
+        Run the points on a Dask cluster instead of local processes (``jobs``
+        is then ignored; ``run_points`` says what a timeout does there).
     base : dict, optional
         Parameters of every point (the sweeps override them).
     progress : callable(record), optional
         Called after each point with its record plus ``done`` and ``total``.
+    bar : bool
+        A tqdm progress bar of the points on stderr (tqdm installed, a terminal).
     """
     if isinstance(cases, str):
         cases = [cases]
@@ -515,8 +563,10 @@ def stress(
                 notes.append(f"{case}: has none of the sweeps {', '.join(sweeps)}")
                 continue
         points += points_for(case, quick=quick, sweeps=mine, formulations=formulations, base=base)
-    records = run_points(points, jobs=jobs, timeout=timeout, progress=progress)
-    return Stress(records, quick, jobs, timeout, time.perf_counter() - t0, tuple(notes))
+    with _runner(jobs, scheduler, timeout) as run:
+        records = _run(points, run, progress=progress, warm_up=True, bar=bar)
+    elapsed = time.perf_counter() - t0
+    return Stress(records, quick, jobs, timeout, elapsed, tuple(notes), executor=run.where)
 
 
 # -- report ----------------------------------------------------------------------------------
@@ -552,8 +602,9 @@ def _report(st: Stress) -> str:
     lines = [
         "# flexdae stress sweeps",
         "",
-        f"{len(st.records)} points ({'quick' if st.quick else 'full'}), {st.jobs} worker(s), "
-        f"per-point limit {st.timeout:g} s, {st.elapsed:.1f} s in all.",
+        f"{len(st.records)} points ({'quick' if st.quick else 'full'}) by "
+        f"{st.executor or f'{st.jobs} worker(s)'}, per-point limit {st.timeout:g} s, "
+        f"{st.elapsed:.1f} s in all.",
         "",
         "Status counts: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v) + ".",
         "",
@@ -562,7 +613,8 @@ def _report(st: Stress) -> str:
         "solver-error (clean SolverError with partial "
         "results); rejected (a FlexdaeError before integration); unbounded (reached t_end "
         "with an unbounded or non-finite answer); unclean (not a FlexdaeError); timeout; "
-        "crashed. Drift: max |Phi| / body length and max |Phi_q v + Phi_t| [m/s]; energy: "
+        "crashed (its worker died twice: a point whose worker dies is run once more). "
+        "Drift: max |Phi| / body length and max |Phi_q v + Phi_t| [m/s]; energy: "
         "max |E - E(0) - W| / max(T + U) with its quadrature estimate (Simpson vs "
         "trapezoid at the output spacing) in brackets, * where that estimate exceeds "
         f"{QUAD_RESOLVED:g}: the output spacing does not resolve the power (the highest "

@@ -24,10 +24,13 @@ Error split: each configuration (a grid point without its rtol) is also
 compared with its own tightest-tolerance run (the time-integration error),
 and that run with the reference (the discretisation error).
 
-Grid points run in-process (``jobs=1``), in a ``ProcessPoolExecutor``
-(``jobs=N``) or on a Dask distributed cluster (``scheduler=ADDRESS``; dask is
-imported only then). A point that raises is recorded as failed with its
-message (``flexdae.studies.runner``). Figures: ``flexdae.studies.plots``. Nothing
+Grid points run in-process (``jobs=1``), in local processes (``jobs=N``, or
+any per-point ``timeout``) or on a Dask distributed cluster
+(``scheduler=ADDRESS``; dask is imported only then), all through
+``flexdae.studies.runner``: a point that raises is recorded as failed with
+its message, one over its ``timeout`` as "timeout", one whose worker dies is
+run once more and then recorded as failed; the records, and so the files,
+are the same whoever ran them. Figures: ``flexdae.studies.plots``. Nothing
 here prints; the CLI (``flexdae.cli.workprecision``) does.
 """
 
@@ -272,10 +275,12 @@ class WorkPrecision:
         Parameters that vary over the grid (in CSV column order).
     runs : list of dict
         One per grid point: ``point`` (the overrides), ``params`` (resolved),
-        ``config`` (label without rtol), ``rtol``, ``status`` ("ok" | "failed"),
-        ``message``, ``stats`` (wall_time [s] median, wall_times, build_time,
-        post_time, steps, residual_calls, jacobian_calls, n_states,
-        drift_position, drift_velocity), ``t`` and ``probes`` (None if failed).
+        ``config`` (label without rtol), ``rtol``, ``status`` ("ok" | "failed"
+        | "timeout"), ``message``, ``attempts`` (2: its worker died once and it
+        was run again), ``retry`` (why the first attempt was lost, or ""),
+        ``stats`` (wall_time [s] median, wall_times, build_time, post_time,
+        steps, residual_calls, jacobian_calls, n_states, drift_position,
+        drift_velocity), ``t`` and ``probes`` (None if failed).
     rows : list of dict
         One per run x probe: the run's grid values, stats and, for the
         probe, the errors against the reference (``max_abs, rms_abs,
@@ -435,35 +440,46 @@ def _csv_columns(grid_keys) -> list[str]:
         "drift_position",
         "drift_velocity",
         *_METRIC_KEYS,
+        "attempts",
         "message",
     ]
 
 
 # -- orchestration ----------------------------------------------------------------------
-def _gather(tasks, case_name, case_file, executor, progress, abort=None):
-    """Run ``tasks`` (list of (key, params, repeat)) with ``runner.gather``; records by key.
+def _lost(key, args, why, message, wall) -> dict:
+    """The record of a point the runner lost: ``timeout``, else ``failed`` with the message."""
+    return {
+        "params": args[2],
+        "status": "timeout" if why == "timeout" else "failed",
+        "message": message,
+        "t": None,
+        "probes": None,
+        "stats": {k: math.nan for k in _STAT_KEYS},
+    }
 
-    Failures, including a lost worker, become records with status "failed".
-    ``abort(records)`` is asked after each point (see ``runner.gather``).
+
+def _gather(tasks, case_name, case_file, run, progress, abort=None, bar=False):
+    """Run ``tasks`` (list of (key, params, repeat)) on ``run`` (a ``runner.Runner``).
+
+    Records by key; a point that times out, whose worker dies twice or that
+    raises becomes a record with status "timeout" or "failed".
+    ``abort(records)`` is asked after each point (``runner.Runner.map``).
     """
 
-    def lost(key, args, exc):
-        return {
-            "params": args[2],
-            "status": "failed",
-            "message": f"{type(exc).__name__}: {exc}",
-            "t": None,
-            "probes": None,
-            "stats": {k: math.nan for k in _STAT_KEYS},
-        }
-
     def finish(key, rec, done, n):
-        logger.info("[%d/%d] %s: %s %s", done, n, key, rec["status"], rec["stats"].get("wall_time"))
         if progress is not None:
             progress({"key": key, "done": done, "total": n, **rec})
 
     calls = [(key, (case_name, case_file, params, repeat)) for key, params, repeat in tasks]
-    return runner.gather(calls, _run_point, executor, lost=lost, finish=finish, abort=abort)
+    return run.map(
+        calls,
+        _run_point,
+        lost=_lost,
+        finish=finish,
+        abort=abort,
+        bar=bar,
+        desc=f"work precision {case_name}",
+    )
 
 
 def _decade_looser(tol: float) -> float:
@@ -494,12 +510,14 @@ def work_precision(
     reference=None,
     jobs: int = 1,
     scheduler=None,
+    timeout: float | None = None,
     repeat: int = 1,
     cutoff_hz: float = 1000.0,
     window: tuple | None = None,
     out=None,
     quick: bool = False,
     progress: Callable[[dict], None] | None = None,
+    bar: bool = False,
 ) -> WorkPrecision:
     """Run a grid of a case's parameters and measure error against cost.
 
@@ -522,9 +540,15 @@ def work_precision(
         parameter overrides of the reference run (``rtol`` may be given). A
         ``Reference``: used as is.
     jobs : int
-        1: in this process; N > 1: a ProcessPoolExecutor of N processes.
+        1: in this process (unless ``timeout`` is given); N > 1: N local
+        processes, one per point (``flexdae.studies.runner``).
     scheduler : str or distributed.Client, optional
         Run on a Dask cluster instead (``jobs`` is then ignored).
+    timeout : float, optional
+        Wall-time limit of each point, repeats included [s]; a point over it
+        is recorded with status "timeout". None (default): no limit, the
+        points end by themselves. A point whose worker dies is run once more,
+        then recorded as "failed" (``flexdae.studies.runner``).
     repeat : int
         Runs per point; the wall times reported are medians.
     cutoff_hz : float
@@ -538,6 +562,9 @@ def work_precision(
         Use the case's small grid and base (ignored for what is given).
     progress : callable(dict), optional
         Called with each finished point's record (``done``, ``total``, ...).
+    bar : bool
+        A tqdm progress bar of the points on stderr (when tqdm is installed
+        and stderr is a terminal).
 
     Returns
     -------
@@ -558,8 +585,6 @@ def work_precision(
     for attr in ("PARAMETERS", "run", "probes"):
         if not hasattr(case_module, attr):
             raise InputError(f"work_precision: case {case_module!r} does not define {attr}")
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"work_precision: jobs must be an integer >= 1, got {jobs!r}")
     if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
         raise InputError(f"work_precision: repeat must be an integer >= 1, got {repeat!r}")
     if not (isinstance(cutoff_hz, (int, float)) and math.isfinite(cutoff_hz) and cutoff_hz > 0):
@@ -623,19 +648,16 @@ def work_precision(
             return _no_reference(name, tols, done)
         return None
 
-    executor, where, close = runner.pool(jobs, scheduler, who="work_precision")
-    try:
+    with runner.Runner(
+        jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
+    ) as run:
         # reference first: it is the longest run
-        records = _gather(ref_tasks + tasks, name, case_file, executor, progress, abort)
+        records = _gather(ref_tasks + tasks, name, case_file, run, progress, abort, bar)
         reference_obj = ref_given
         if reference_obj is None:
             reference_obj = _reference_from_runs(
-                records, ref_tasks, tols, note, name, case_file, executor, cutoff_hz, win, progress
+                records, ref_tasks, tols, note, name, case_file, run, cutoff_hz, win, progress
             )
-    except BaseException:
-        close(wait=False)
-        raise
-    close()
 
     runs = []
     for i, point in enumerate(points):
@@ -648,6 +670,8 @@ def work_precision(
                 TOL_KEY: rec["params"].get(TOL_KEY),
                 "status": rec["status"],
                 "message": rec["message"],
+                "attempts": rec["attempts"],
+                "retry": rec["retry"],
                 "stats": rec["stats"],
                 "t": rec["t"],
                 "probes": rec["probes"],
@@ -667,7 +691,7 @@ def work_precision(
         cutoff_hz=float(cutoff_hz),
         window=win,
         repeat=repeat,
-        executor=where,
+        executor=run.where,
         elapsed=time.perf_counter() - started,
         notes=tuple(notes),
     )
@@ -677,7 +701,7 @@ def work_precision(
 
 
 def _reference_from_runs(
-    records, ref_tasks, tols, note, name, case_file, executor, cutoff_hz, win, progress
+    records, ref_tasks, tols, note, name, case_file, run, cutoff_hz, win, progress
 ) -> Reference:
     """The tightest successful reference run, with its self-convergence.
 
@@ -691,7 +715,7 @@ def _reference_from_runs(
     def get(tol):
         if tol not in have:
             task = (("ref", tol), {**template, TOL_KEY: tol}, 1)
-            have[tol] = _gather([task], name, case_file, executor, progress)[task[0]]
+            have[tol] = _gather([task], name, case_file, run, progress)[task[0]]
         return have[tol]
 
     messages = []
@@ -792,6 +816,7 @@ def _rows(runs, ref: Reference, probes, grid_keys, win, cutoff_hz) -> list[dict]
             "wall_time_min": float(min(walls)),
             "wall_time_max": float(max(walls)),
             "repeats": len(s.get("wall_times") or []),
+            "attempts": run["attempts"],
             **{
                 k: s.get(k, math.nan)
                 for k in (
@@ -965,6 +990,12 @@ def _report(wp: WorkPrecision) -> str:
             f"{_fmt(s.get('drift_position'), '.1e')} | {_fmt(s.get('drift_velocity'), '.1e')} |"
         )
     L.append("")
+    retried = [r for r in wp.runs if r["attempts"] > 1]
+    if retried:
+        L += ["## Points run twice (their worker died on the first attempt)", ""]
+        for run in retried:
+            L.append(f"- {run['config']} rtol {_fmt(run['rtol'], '.0e')}: {run['retry']}")
+        L.append("")
     failed = wp.failed()
     if failed:
         L += ["## Failed points", ""]
@@ -972,7 +1003,7 @@ def _report(wp: WorkPrecision) -> str:
             msg = run["message"].replace("\n", " ")
             L.append(f"- {run['config']} rtol {_fmt(run['rtol'], '.0e')}: {msg}")
         L.append("")
-    if wp.executor != "in-process":
+    if wp.executor not in ("in-process", "1 local process"):
         L += [
             "Timing note: points ran concurrently; runs sharing cores (or hyper-threads) time "
             "slower than alone. Compare costs from a `--jobs 1` run when they matter.",
