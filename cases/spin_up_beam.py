@@ -138,6 +138,9 @@ PARAMETERS = {
     "dt_out": Parameter(0.01, "s", "output interval"),
     "formulation": Parameter("ggl", "-", "DAE form: ggl (stabilized index 2) or index3"),
     "rtol": Parameter(1e-5, "-", "relative tolerance (atol scaled from it per variable type)"),
+    "max_order": Parameter(
+        5, "-", "highest BDF order of IDA, 1..5 (2: A-stable, for nodal beams at loose rtol)"
+    ),
     "divergence_bound": Parameter(
         0.5, "-", "stop when a deflection exceeds this fraction of the length"
     ),
@@ -425,6 +428,7 @@ def run(progress=None, **params) -> fd.Results:
             p["t_end"],
             formulation=p["formulation"],
             rtol=p["rtol"],
+            max_order=p["max_order"],
             dt_out=p["dt_out"],
             divergence_bound=p["divergence_bound"],
             progress=progress,

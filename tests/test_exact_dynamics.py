@@ -7,7 +7,7 @@
   massless_rows``) give the same motion as their exact linear condensation
   for the linear beam (the condensation is exact there);
 - at small deflections the three theories agree; the exact rod of the paper's
-  slider-crank converges with the mesh.
+  slider-crank converges with the mesh, the spin-up beam's at second order.
 """
 
 from __future__ import annotations
@@ -150,3 +150,35 @@ def test_free_floating_exact_beam_keeps_momentum_and_energy():
     assert np.ptp(px[after]) < 1e-7 * scale_p and np.ptp(py[after]) < 1e-7 * scale_p
     assert np.ptp(H[after]) < 1e-7 * np.abs(H[after]).max()
     assert s[..., 1].std(axis=1).max() > 1e-4  # the blow did bend it
+
+
+def test_exact_spin_up_converges_at_second_order_with_the_lumped_mesh():
+    """Kane's beam spun up to Os = 10 rad/s (tip deflection 28 % of the length), exact
+    lumped Nodal 5 / 10 / 20 / 40 elements: the differences of successive meshes in the
+    tip history fall as h^2 (lumped mass: O(h^2); measured 2026-12-18 rates 2.01 and
+    2.00, differences 2.4e-2, 5.9e-3, 1.5e-3 of the peak), asserted in [1.8, 2.2] (a
+    Richardson estimate needs no reference solution). Their h^2 extrapolation of the
+    peak, -2.7760 m (measured), is bracketed by the consistent mesh approaching from
+    the other side (Nodal 10 / 20 consistent: -2.766 / -2.774 m, docs/theories). rtol
+    1e-7 and max_order 2 (A-stable: order 5 is bound by the stiffest axial mode here,
+    see solve.ida) keep the time error near 1e-5 of the peak."""
+    from cases import spin_up_beam
+
+    tips = {}
+    for n in (5, 10, 20, 40):
+        res = spin_up_beam.run(
+            spin_rate=10.0,
+            beam_theory="exact",
+            coords="Nodal",
+            elements=n,
+            mass="lumped",
+            rtol=1e-7,
+            max_order=2,
+        )
+        tips[n] = res.deformation("beam")[:, -1, 1]
+    peak = np.abs(tips[40]).max()
+    diff = [np.abs(tips[n] - tips[2 * n]).max() / peak for n in (5, 10, 20)]
+    rates = np.log2(np.array(diff[:-1]) / np.array(diff[1:]))
+    assert np.all((rates > 1.8) & (rates < 2.2)), (diff, rates)
+    extrapolated = tips[40].min() + (tips[40].min() - tips[20].min()) / 3
+    assert -2.79 < extrapolated < -2.766
