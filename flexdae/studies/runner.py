@@ -202,6 +202,12 @@ class Runner:
         else:
             self.where = f"{jobs} local process{'es' if jobs > 1 else ''}"
 
+    @property
+    def forks(self) -> bool:
+        """Whether points run in processes forked from this one (then warm them up here)."""
+        local = self.client is None and self.where != "in-process"
+        return local and context().get_start_method() == "fork"
+
     def __enter__(self):
         return self
 

@@ -359,7 +359,7 @@ def _runner(jobs, scheduler, timeout) -> runner.Runner:
 
 
 def _run(points, run: runner.Runner, *, progress, warm_up, bar) -> list[dict]:
-    if warm_up and run.client is None and runner.context().get_start_method() == "fork":
+    if warm_up and run.forks:
         _warm_up(sorted({p.case for p in points}))
 
     def finish(i, rec, done, total):

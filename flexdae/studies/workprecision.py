@@ -482,6 +482,28 @@ def _gather(tasks, case_name, case_file, run, progress, abort=None, bar=False):
     )
 
 
+def _warm_up(module, tasks) -> None:
+    """Run each configuration of ``tasks`` briefly here, so that forked workers start warm.
+
+    Each process forked for a point otherwise loads the compiled residual
+    again (the quick slider-crank grid with ``jobs=2``: 19.9 s without,
+    measured 2026-12-18). Needs ``t_end`` and ``dt_out`` parameters (10
+    output steps are run); a case without them is not warmed up.
+    """
+    seen = set()
+    for _key, params, _repeat in tasks:
+        if "t_end" not in params or "dt_out" not in params:
+            return
+        config = config_label(params)
+        if config in seen:
+            continue
+        seen.add(config)
+        try:
+            module.run(**{**params, "t_end": 10 * params["dt_out"]})
+        except Exception as exc:  # noqa: BLE001 - the grid records the real failure
+            logger.info("work_precision: warm-up of %s failed: %s", config, exc)
+
+
 def _decade_looser(tol: float) -> float:
     return float(f"{tol * 10:.12g}")
 
@@ -651,6 +673,8 @@ def work_precision(
     with runner.Runner(
         jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
     ) as run:
+        if run.forks:
+            _warm_up(case_module, ref_tasks + tasks)
         # reference first: it is the longest run
         records = _gather(ref_tasks + tasks, name, case_file, run, progress, abort, bar)
         reference_obj = ref_given
