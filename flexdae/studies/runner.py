@@ -461,7 +461,7 @@ def _map_dask(client, tasks, point, timeout, collect: _Collect, who: str) -> Non
                     del running[fut]
                     what = _cancel_and_restart(client, fut)
                     message = f"{_timeout_message(timeout)}: cancelled, {what}"
-                    logger.warning("%s: %s", key, message)
+                    logger.info("%s: %s", key, message)
                     done(key, args, ("timeout", message), now - start, attempt, retry)
     finally:
         for fut in running:
