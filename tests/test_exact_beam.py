@@ -213,14 +213,14 @@ def test_element_gradient_and_tangent_against_differences():
     beam = fd.Beam(LENGTH, 4, fd.Section(AREA, INERTIA), fd.Material(E, 7800.0))
     le, ke = beam.element_length, beam.element_stiffness()
     de = np.array([0.001, -0.02, 0.7, -0.03, 0.05, -1.1])
-    e0, f0, K0 = eq.cr_element(de, le, ke)
+    e0, f0, K0 = eq.cr_element(de, le, ke, True)
     h = 1e-7
     for j in range(6):
         dp, dm = de.copy(), de.copy()
         dp[j] += h
         dm[j] -= h
-        ep, fp, _ = eq.cr_element(dp, le, ke)
-        em, fm, _ = eq.cr_element(dm, le, ke)
+        ep, fp, _ = eq.cr_element(dp, le, ke, True)
+        em, fm, _ = eq.cr_element(dm, le, ke, True)
         assert (ep - em) / (2 * h) == pytest.approx(f0[j], rel=1e-6, abs=1e-6 * abs(f0).max())
         np.testing.assert_allclose(
             (fp - fm) / (2 * h), K0[:, j], rtol=1e-6, atol=1e-6 * abs(K0).max()

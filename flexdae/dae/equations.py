@@ -593,8 +593,8 @@ def vk_element(de, pointwise, eale, bu, bv, gw):
     """
     ng = gw.size
     f = np.zeros(6)
-    a = bu @ de  # u' at the Gauss points (constant in the element)
-    c = bv @ de  # v'
+    a = matvec(bu, de)  # u' at the Gauss points (constant in the element)
+    c = matvec(bv, de)  # v'
     if pointwise:
         energy = 0.0
         for g in range(ng):
@@ -623,8 +623,8 @@ def vk_element_tangent(de, pointwise, eale, bu, bv, gw):
     """d f / d de of ``vk_element``, (6, 6), symmetric."""
     ng = gw.size
     k = np.zeros((6, 6))
-    a = bu @ de
-    c = bv @ de
+    a = matvec(bu, de)
+    c = matvec(bv, de)
     if pointwise:
         for g in range(ng):
             wg = eale * gw[g]
@@ -780,7 +780,7 @@ def cr_local(de, le):
     return ln, c, s, ul, t1, t2
 
 
-def cr_element(de, le, ke):
+def cr_element(de, le, ke, tangent):
     """Geometrically exact energy beyond the linear one of one element, its gradient and
     its Hessian.
 
@@ -808,7 +808,8 @@ def cr_element(de, le, ke):
     k_l the local Hessian in (ul, t1, t2). ke is the linear element's stiffness
     (EA/le = ke[0, 0], 4 EI/le = ke[2, 2], 2 EI/le = ke[2, 5]); returned are U -
     de.ke.de/2, f - ke de and K - ke (the linear part is the body's K). Returns
-    energy, f (6,), K (6, 6)."""
+    energy, f (6,), K (6, 6) (with ``tangent``; else K is empty (0, 0): the residual
+    needs no Hessian, and skipping it halves the element's cost)."""
     ka, kb, kc = ke[0, 0], ke[2, 2], ke[2, 5]
     ln, c, s, ul, t1, t2 = cr_local(de, le)
     ea_le = ka * le * le  # EA le
@@ -818,14 +819,6 @@ def cr_element(de, le, ke):
     N = ka * le * eps  # EA eps
     M1 = kb * t1 + kc * t2 + N * le * g1
     M2 = kc * t1 + kb * t2 + N * le * g2
-    # local Hessian in (ul, t1, t2)
-    kl = np.empty((3, 3))
-    kl[0, 0] = ka
-    kl[0, 1] = kl[1, 0] = ka * le * g1
-    kl[0, 2] = kl[2, 0] = ka * le * g2
-    kl[1, 1] = kb + ea_le * g1 * g1 + N * le * 4 / 30
-    kl[2, 2] = kb + ea_le * g2 * g2 + N * le * 4 / 30
-    kl[1, 2] = kl[2, 1] = kc + ea_le * g1 * g2 - N * le / 30
     r = np.array([-c, -s, 0.0, c, s, 0.0])
     z = np.array([s, -c, 0.0, -s, c, 0.0])
     B = np.empty((3, 6))
@@ -835,11 +828,21 @@ def cr_element(de, le, ke):
         B[2, j] = -z[j] / ln
     B[1, 2] += 1.0
     B[2, 5] += 1.0
-    kde = ke @ de
+    kde = matvec(ke, de)
     energy = 0.5 * ea_le * eps * eps + 0.5 * kb * (t1 * t1 + t2 * t2) + kc * t1 * t2
     for j in range(6):
         energy -= 0.5 * de[j] * kde[j]
     f = N * B[0] + M1 * B[1] + M2 * B[2] - kde
+    if not tangent:
+        return energy, f, np.empty((0, 0))
+    # local Hessian in (ul, t1, t2)
+    kl = np.empty((3, 3))
+    kl[0, 0] = ka
+    kl[0, 1] = kl[1, 0] = ka * le * g1
+    kl[0, 2] = kl[2, 0] = ka * le * g2
+    kl[1, 1] = kb + ea_le * g1 * g1 + N * le * 4 / 30
+    kl[2, 2] = kb + ea_le * g2 * g2 + N * le * 4 / 30
+    kl[1, 2] = kl[2, 1] = kc + ea_le * g1 * g2 - N * le / 30
     KB = kl @ B
     K = np.empty((6, 6))
     g = (M1 + M2) / (ln * ln)
@@ -857,7 +860,7 @@ def nl_element(de, ed):
     ``nl_data``): von Karman (``vk_element``) or exact (``cr_element``)."""
     kind, pointwise, eale, bu, bv, gw, le, ke = ed
     if kind == EXACT:
-        energy, f, K = cr_element(de, le, ke)
+        energy, f, K = cr_element(de, le, ke, False)
         return energy, f
     return vk_element(de, pointwise, eale, bu, bv, gw)
 
@@ -866,7 +869,7 @@ def nl_element_tangent(de, ed):
     """d f / d de of ``nl_element``, (6, 6), symmetric."""
     kind, pointwise, eale, bu, bv, gw, le, ke = ed
     if kind == EXACT:
-        return cr_element(de, le, ke)[2]
+        return cr_element(de, le, ke, True)[2]
     return vk_element_tangent(de, pointwise, eale, bu, bv, gw)
 
 
