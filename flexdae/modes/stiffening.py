@@ -386,8 +386,8 @@ class ExactBeam(BeamEnergy):
     shapes' rotations, so large deflections need shapes that follow the
     foreshortening (``F`` shapes, or the full axial field).
 
-    Axial force ``axial_force`` (per element) and the local end moments
-    ``end_moments`` are the co-rotational element's forces.
+    Its internal forces (the co-rotational element's N, V, M, from the gradient
+    of this energy) are ``flexdae.post.export.element_forces(energy, d)``.
 
     Raises
     ------
@@ -415,16 +415,6 @@ class ExactBeam(BeamEnergy):
         of every element, shape (n_elements, 3)."""
         de = self._element_dofs(qf)
         return np.array([eq.cr_local(d, self.element_length)[3:] for d in de])
-
-    def axial_force(self, qf: np.ndarray) -> np.ndarray:
-        """N = EA ul / Le of every element [N], shape (n_elements,)."""
-        return self.EA * self.local_deformations(qf)[:, 0] / self.element_length
-
-    def end_moments(self, qf: np.ndarray) -> np.ndarray:
-        """The local end moments (M1, M2) of every element [N m], shape (n_elements, 2)."""
-        ke = self.element_stiffness
-        t = self.local_deformations(qf)[:, 1:]
-        return t @ np.array([[ke[2, 2], ke[2, 5]], [ke[2, 5], ke[2, 2]]])
 
     def element_axes(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The co-rotational axes of every element: its chord (``equations.cr_local``).
