@@ -182,3 +182,25 @@ def test_exact_spin_up_converges_at_second_order_with_the_lumped_mesh():
     assert np.all((rates > 1.8) & (rates < 2.2)), (diff, rates)
     extrapolated = tips[40].min() + (tips[40].min() - tips[20].min()) / 3
     assert -2.79 < extrapolated < -2.766
+
+
+@pytest.mark.parametrize(
+    "mass, t_end, tol",
+    [
+        ("consistent", 5.0, 1e-7),
+        pytest.param("consistent", 20.0, 2e-7, marks=pytest.mark.slow),
+        pytest.param("lumped", 20.0, 2e-8, marks=pytest.mark.slow),
+    ],
+)
+def test_exact_pendulum_energy_stays_balanced_over_a_long_run(mass, t_end, tol):
+    """The exact pendulum swinging for 5 s (CI) and 20 s (slow; about 10 swings of
+    ~1.3 s) at rtol 1e-6: |E - E(0)| / max(T + U) stays below tol at every output, the
+    error does not grow with the run's length beyond the tolerance's reach
+    (measured 2026-12-18 at 20 s: consistent 7.0e-8, lumped 6.3e-9, against 1.6e-8 and
+    3.7e-10 at 1 s)."""
+    model = pendulum("exact", mass, "coordinates")
+    res = fd.simulate(model, t_end, rtol=1e-6, dt_out=1e-3)
+    eb = energy_balance(res, model)
+    assert eb["max_error"] < tol, eb["max_error"]
+    theta = res.coordinates("beam")["theta"]
+    assert theta.min() < -2.5 and theta[len(theta) // 2 :].max() > -0.7  # it keeps swinging
