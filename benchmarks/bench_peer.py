@@ -41,11 +41,51 @@ from flexdae.studies.loader import load_case
 HERE = Path(__file__).resolve().parent
 PEER = HERE / "peer_exudyn"
 BASE = {"rpm": 2400.0, "t_end": 0.1, "dt_out": 1e-5}
+ORDER2 = {"max_order": 2, "rtol": 1e-4}  # A-stable BDF2: see flexdae.solve.ida, "max_order"
 FLEXDAE_RUNS = {
     "exact Nodal 4 consistent": {"coords": "Nodal", "elements": 4, "mass": "consistent"},
     "exact Nodal 8 consistent": {"coords": "Nodal", "elements": 8, "mass": "consistent"},
     "exact Nodal 8 lumped": {"coords": "Nodal", "elements": 8, "mass": "lumped"},
     "exact Nodal 16 consistent": {"coords": "Nodal", "elements": 16, "mass": "consistent"},
+    "exact Nodal 8 consistent, max_order 2, rtol 1e-4": {
+        "coords": "Nodal",
+        "elements": 8,
+        "mass": "consistent",
+        **ORDER2,
+    },
+    "exact Nodal 8 consistent, max_order 2, rtol 3e-4": {
+        "coords": "Nodal",
+        "elements": 8,
+        "mass": "consistent",
+        **ORDER2,
+        "rtol": 3e-4,
+    },
+    "exact Nodal 8 consistent, max_order 2, rtol 5e-4": {
+        "coords": "Nodal",
+        "elements": 8,
+        "mass": "consistent",
+        **ORDER2,
+        "rtol": 5e-4,
+    },
+    "exact Nodal 8 consistent, max_order 2, rtol 7e-4": {
+        "coords": "Nodal",
+        "elements": 8,
+        "mass": "consistent",
+        **ORDER2,
+        "rtol": 7e-4,
+    },
+    "exact Nodal 8 lumped, max_order 2, rtol 1e-4": {
+        "coords": "Nodal",
+        "elements": 8,
+        "mass": "lumped",
+        **ORDER2,
+    },
+    "exact Nodal 16 consistent, max_order 2, rtol 1e-4": {
+        "coords": "Nodal",
+        "elements": 16,
+        "mass": "consistent",
+        **ORDER2,
+    },
     "exact 1N1C1F (8 el)": {"coords": "1N1C1F", "elements": 8},
     "exact 2N1C3F (8 el)": {"coords": "2N1C3F", "elements": 8},
     "linear 1N1C (the paper)": {"coords": "1N1C", "beam_theory": "linear"},
