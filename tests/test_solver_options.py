@@ -60,3 +60,23 @@ def test_unknown_option_values_are_rejected():
         fd.simulate(sc.build(), 0.01, jacobian="numeric")
     with pytest.raises(fd.InputError, match="linsolver"):
         fd.simulate(sc.build(), 0.01, linsolver="gmres")
+
+
+def test_summary_says_when_the_stiffest_mode_sets_the_step():
+    """The exact consistent Nodal 8 rod at BDF order 5: the step settles where h w_max
+    ~ 0.5 for its stiffest mode (2 pi x 72 kHz; BDF orders 3-5 are not A-stable), and
+    the summary says so; at max_order 2 (A-stable) its steps follow rtol, and fewer
+    (measured 2026-12-18 at rtol 1e-4: 4,448 against 7,377 over these 8 ms, 31,069
+    against 91,384 over 0.1 s), and no note; the paper's 1N1C run gets none either."""
+    model = sc.build(coords="Nodal", elements=8, mass="consistent", beam_theory="exact")
+    runs = {k: fd.simulate(model, 0.008, rtol=1e-4, max_order=k) for k in (5, 2)}
+    w = runs[5].stats["stiffest_frequency"]
+    assert w == pytest.approx(model.body("rod").modes.frequencies.max())
+    assert 2 * np.pi * 60e3 < w < 2 * np.pi * 90e3
+    hw = w * runs[5].stats["mean_step"]
+    assert 0.2 < hw < 0.8
+    assert "not rtol, set the step" in runs[5].summary()
+    assert "note:" not in runs[2].summary()
+    assert runs[2].stats["steps"] < 0.8 * runs[5].stats["steps"]
+    paper = fd.simulate(sc.build(coords="1N1C"), 0.1, rtol=1e-6)
+    assert "note:" not in paper.summary()

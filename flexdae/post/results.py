@@ -142,6 +142,33 @@ class BodyInfo:
         object.__setattr__(self, "labels", tuple(self.labels))
 
 
+STABILITY_HINT_STEPS = 5000  # below this many steps the hint is not worth a line
+
+
+def stability_hint(stats: dict, options: dict) -> str:
+    """A line for ``Results.summary`` when the step looks bound by stability, not rtol.
+
+    BDF orders 3-5 keep an undamped mode of frequency w stable only while h w stays
+    below about 0.5 (``flexdae.solve.ida``): when a run took many steps of mean size h
+    with h w_max between 0.1 and 1 (w_max: ``stats["stiffest_frequency"]``) at
+    max_order above 2, the stiffest elastic mode, not the tolerance, set the step.
+    Empty otherwise, and for results that lack those statistics."""
+    w = stats.get("stiffest_frequency", 0.0) or 0.0
+    h = stats.get("mean_step", np.nan)
+    steps = stats.get("steps") or 0
+    order = options.get("max_order", 5)
+    hw = w * h
+    if order <= 2 or steps < STABILITY_HINT_STEPS or not 0.1 <= hw <= 1.0:
+        return ""
+    return (
+        f"note: {steps} steps of mean {h:.2e} s, h w_max = {hw:.2f} for the stiffest "
+        f"elastic mode ({w / (2 * np.pi):.3g} Hz): BDF orders 3-5 are stable only for h w "
+        "below ~0.5, so that mode, not rtol, set the step (a looser rtol will not help); "
+        "max_order=2 is A-stable and lets rtol set it, often faster for nodal rods at "
+        "rtol >= 1e-4 (README, 'Geometrically exact beams')"
+    )
+
+
 @dataclass(frozen=True)
 class Results:
     """Output of ``simulate``: scipy-like (status, success, message, t, ...) plus views.
@@ -349,7 +376,8 @@ class Results:
             f"max drift: position {self.drift['position'].max():.2e}, "
             f"velocity {self.drift['velocity'].max():.2e}",
         ]
-        return "\n".join(lines)
+        hint = stability_hint(s, self.options)
+        return "\n".join(lines + ([hint] if hint else []))
 
     # -- files --------------------------------------------------------------------
     def save(self, path) -> None:

@@ -265,6 +265,15 @@ def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndar
     return atol
 
 
+def stiffest_frequency(model: Model) -> float:
+    """The highest natural frequency [rad/s] of the model's elastic bodies on their own
+    reference conditions (``ModeSet.frequencies``); 0 without elastic bodies. With BDF
+    orders 3-5 it bounds the step of an undamped model (h w < ~0.5; module docstring):
+    ``Results.summary`` says so when the steps show it."""
+    freqs = [float(np.max(b.modes.frequencies, initial=0.0)) for b in model.bodies if b.n_elastic]
+    return max(freqs, default=0.0)
+
+
 def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
     """atol of a body's elastic coordinates from a nodal translation tolerance [m].
 
@@ -749,6 +758,8 @@ def _integrate(ida, run: _Run) -> Results:
         "nq": system.nq,
         "nc": system.nc,
         "last_step": float(counts["h_last"]),
+        "mean_step": float(t_res[-1] - t_out[0]) / max(counts["steps"], 1) if keep else np.nan,
+        "stiffest_frequency": stiffest_frequency(system.model),
         "backend": system.backend_used.get(formulation, opts["backend"]),
     }
     t_post = time.perf_counter()
