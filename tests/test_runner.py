@@ -32,6 +32,7 @@ from flexdae.cli import main as cli_main
 from flexdae.studies import runner
 from flexdae.studies.runner import Runner
 from flexdae.studies.stress import points_for, run_points
+from tests.fake_cases import MISBEHAVING_CASE
 
 
 def point(mode: str, value: int, log: str) -> dict:
@@ -219,45 +220,13 @@ def test_dask_warns_when_the_scheduler_reruns_tasks_itself(caplog):
 
 
 # -- the stress sweep through the same runner -------------------------------------------------
-STRESS_CASE = """
-import os, time
-import flexdae as fd
-from flexdae.scene import Parameter
-
-PARAMETERS = {"mode": Parameter("ok", "-", "what run() does")}
-STRESS_SWEEPS = {
-    "size": 1.0,
-    "base": {},
-    "full": {"modes": [(m, {"mode": m}) for m in ("hang", "crash", "raw", "flexdae", "ok")]},
-    "quick": {"modes": [(m, {"mode": m}) for m in ("hang", "crash", "raw", "flexdae", "ok")]},
-}
-
-
-def build(**params):
-    return fd.Model("nothing")
-
-
-def run(**params):
-    mode = params.get("mode", "ok")
-    if mode == "hang":
-        time.sleep(60)
-    if mode == "crash":
-        os._exit(3)
-    if mode == "raw":
-        raise ValueError("a raw error from inside the model")
-    if mode == "flexdae":
-        raise fd.SolverError("IDA stopped at t = 0.5 s: test", t=0.5)
-    raise fd.InputError("nothing to run")
-"""
-
-
 def test_stress_on_dask_records_what_local_processes_record(client, tmp_path, capsys):
     """``flexdae stress CASE --scheduler ADDRESS`` records what local processes record
     (``run_points`` with ``jobs=2``): the hung point timed out (on Dask: its worker
     ended), the crashing one run twice and then crashed, the raw exception unclean,
     the SolverError and the InputError clean."""
     case = tmp_path / "stress_dask_case.py"
-    case.write_text(textwrap.dedent(STRESS_CASE))
+    case.write_text(textwrap.dedent(MISBEHAVING_CASE))
     client.wait_for_workers(2, timeout=30)
     pts = points_for(str(case), quick=True, formulations=("ggl",))
     local = run_points(pts, jobs=2, timeout=2.0)

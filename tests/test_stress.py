@@ -22,6 +22,7 @@ import pytest
 
 from flexdae.cli import main as cli_main
 from flexdae.studies.stress import CLEAN, STATUSES, Point, points_for, reproduction, run_points
+from tests.fake_cases import MISBEHAVING_CASE
 
 HAVE_SPIN = importlib.util.find_spec("cases.spin_up_beam") is not None
 
@@ -144,34 +145,8 @@ def test_spin_up_beam_linear_model_diverges_cleanly(quick):
 
 # -- the runner (flexdae.studies.runner): timeouts, crashes and raw exceptions become records
 # (the same sweep on a Dask cluster: tests/test_runner.py)
-CASE = """
-import os, time
-import flexdae as fd
-from flexdae.scene import Parameter
-
-PARAMETERS = {"mode": Parameter("ok", "-", "what run() does")}
-
-
-def build(**params):
-    return fd.Model("nothing")
-
-
-def run(**params):
-    mode = params.get("mode", "ok")
-    if mode == "hang":
-        time.sleep(60)
-    if mode == "crash":
-        os._exit(3)
-    if mode == "raw":
-        raise ValueError("a raw error from inside the model")
-    if mode == "flexdae":
-        raise fd.SolverError("IDA stopped at t = 0.5 s: test", t=0.5)
-    raise fd.InputError("nothing to run")
-"""
-
-
 def test_runner_records_timeouts_crashes_and_raw_exceptions(tmp_path, monkeypatch):
-    (tmp_path / "stress_probe_case.py").write_text(textwrap.dedent(CASE))
+    (tmp_path / "stress_probe_case.py").write_text(textwrap.dedent(MISBEHAVING_CASE))
     monkeypatch.syspath_prepend(str(tmp_path))
     sys.modules.pop("stress_probe_case", None)
     modes = ["hang", "crash", "raw", "flexdae", "ok"]

@@ -137,7 +137,7 @@ class _Collect:
                 self.bar = tqdm(total=n, desc=desc, unit="point", disable=None)
 
     def add(self, key, args, outcome: tuple, wall: float, attempts: int, retry: str):
-        """Record a point's outcome; the exception ``abort`` returns, or None."""
+        """Record a point's outcome; raise the exception ``abort`` returns, if any."""
         kind, value = outcome
         rec = value if kind == "ok" else self.lost(key, args, kind, value, wall)
         rec["attempts"] = attempts
@@ -151,7 +151,9 @@ class _Collect:
             self.bar.update()
         if self.finish is not None:
             self.finish(key, rec, len(self.records), self.n)
-        return self.abort(self.records) if self.abort is not None else None
+        stop = self.abort(self.records) if self.abort is not None else None
+        if stop is not None:
+            raise stop
 
     def close(self):
         if self.bar is not None:
@@ -266,9 +268,7 @@ def _map_inline(tasks, point, collect: _Collect) -> None:
     for key, args in tasks:
         t0 = time.perf_counter()
         outcome = _attempt(point, args)
-        stop = collect.add(key, args, outcome, time.perf_counter() - t0, 1, "")
-        if stop is not None:
-            raise stop
+        collect.add(key, args, outcome, time.perf_counter() - t0, 1, "")
 
 
 # -- local processes ------------------------------------------------------------------------
@@ -280,11 +280,6 @@ def _map_processes(tasks, point, jobs: int, timeout, collect: _Collect) -> None:
     def end(conn, proc):
         conn.close()
         proc.join(5)
-
-    def done(key, args, outcome, wall, attempt, retry):
-        stop = collect.add(key, args, outcome, wall, attempt, retry)
-        if stop is not None:
-            raise stop
 
     try:
         while todo or running:
@@ -308,14 +303,16 @@ def _map_processes(tasks, point, jobs: int, timeout, collect: _Collect) -> None:
                 end(conn, proc)
                 wall = time.perf_counter() - start
                 if outcome is not None:
-                    done(key, args, outcome, wall, attempt, retry)
+                    collect.add(key, args, outcome, wall, attempt, retry)
                     continue
                 why = f"worker process ended without a record (exit code {proc.exitcode})"
                 if attempt <= RETRIES:
                     logger.warning("%s: %s; running it once more", key, why)
                     todo.appendleft((key, args, attempt + 1, why))
                 else:
-                    done(key, args, ("crashed", _crash_message(retry, why)), wall, attempt, retry)
+                    collect.add(
+                        key, args, ("crashed", _crash_message(retry, why)), wall, attempt, retry
+                    )
             now = time.perf_counter()
             for conn, (key, args, attempt, retry, proc, start) in list(running.items()):
                 if timeout is not None and now - start >= timeout:
@@ -323,7 +320,7 @@ def _map_processes(tasks, point, jobs: int, timeout, collect: _Collect) -> None:
                     del running[conn]
                     end(conn, proc)
                     message = f"killed: {_timeout_message(timeout)}"
-                    done(key, args, ("timeout", message), now - start, attempt, retry)
+                    collect.add(key, args, ("timeout", message), now - start, attempt, retry)
     finally:
         for conn, (*_, proc, _start) in running.items():
             proc.kill()
@@ -409,11 +406,6 @@ def _map_dask(client, tasks, point, timeout, collect: _Collect, who: str) -> Non
     running: dict = {}  # future -> (i, key, args, attempt, retry, submitted)
     waiting_logged = False
 
-    def done(key, args, outcome, wall, attempt, retry):
-        stop = collect.add(key, args, outcome, wall, attempt, retry)
-        if stop is not None:
-            raise stop
-
     try:
         while todo or running:
             free = _threads(client) - len(running)
@@ -450,11 +442,11 @@ def _map_dask(client, tasks, point, timeout, collect: _Collect, who: str) -> Non
                         todo.appendleft((i, key, args, attempt + 1, why))
                     else:
                         outcome = ("crashed", _crash_message(retry, why))
-                        done(key, args, outcome, wall, attempt, retry)
+                        collect.add(key, args, outcome, wall, attempt, retry)
                     continue
                 finally:
                     fut.release()
-                done(key, args, outcome, wall, attempt, retry)
+                collect.add(key, args, outcome, wall, attempt, retry)
             now = time.perf_counter()
             for fut, (_i, key, args, attempt, retry, start) in list(running.items()):
                 if timeout is not None and now - start >= timeout:
@@ -462,7 +454,7 @@ def _map_dask(client, tasks, point, timeout, collect: _Collect, who: str) -> Non
                     what = _cancel_and_restart(client, fut)
                     message = f"{_timeout_message(timeout)}: cancelled, {what}"
                     logger.info("%s: %s", key, message)
-                    done(key, args, ("timeout", message), now - start, attempt, retry)
+                    collect.add(key, args, ("timeout", message), now - start, attempt, retry)
     finally:
         for fut in running:
             fut.cancel()
