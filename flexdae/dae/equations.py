@@ -163,28 +163,15 @@ def band(i, m, bw):
     return max(lo, 0), min(hi, m)
 
 
-def band_matvec(A, x, bw):
-    """A x for a square A (m, m) of half-bandwidth bw."""
+def band_matvec(A, x, bw, transpose=False):
+    """A x (or A^T x) for a square A (m, m) of half-bandwidth bw."""
     m = x.size
     out = np.zeros(m)
     for i in range(m):
         lo, hi = band(i, m, bw)
         acc = 0.0
         for j in range(lo, hi):
-            acc += A[i, j] * x[j]
-        out[i] = acc
-    return out
-
-
-def band_matvec_t(A, x, bw):
-    """A^T x for a square A (m, m) of half-bandwidth bw."""
-    m = x.size
-    out = np.zeros(m)
-    for i in range(m):
-        lo, hi = band(i, m, bw)
-        acc = 0.0
-        for j in range(lo, hi):
-            acc += A[j, i] * x[j]
+            acc += (A[j, i] if transpose else A[i, j]) * x[j]
         out[i] = acc
     return out
 
@@ -509,7 +496,7 @@ def body_jacobians(I, R, Z, q, v, a):
         bw = ivec(I, B_BW)[b]
         Mq, Mv = band_matvec(Mff, qf, bw), band_matvec(Mff, vf, bw)
         Gv = band_matvec(G, vf, bw)
-        GTa = band_matvec_t(G, af, bw)
+        GTa = band_matvec(G, af, bw, True)
         h = -1j * np.conj(eb) * aR  # B^T a_R
         sbar = c0[b]
         Caf = 0j
