@@ -220,9 +220,7 @@ class BeamEnergy:
 
     def _element_dofs(self, qf: np.ndarray) -> np.ndarray:
         """The 6 DOFs (u, v, r of both nodes) of every element at d = Psi q_f, (ne, 6)."""
-        d = self.Psi @ np.asarray(qf, dtype=float)
-        ne = self.elements
-        return np.concatenate([d[: 3 * ne].reshape(ne, 3), d[3:].reshape(ne, 3)], axis=1)
+        return self._nodal_element_dofs(self.Psi @ np.asarray(qf, dtype=float))
 
     def energy(self, qf: np.ndarray) -> float:
         """Strain energy beyond 0.5 qf.K.qf [J]."""
@@ -409,12 +407,6 @@ class ExactBeam(BeamEnergy):
                 "with mode_set(beam, 'Nodal', rotations='coordinates') (the rotations then "
                 "enter the DAE as algebraic coordinates) or use mass='consistent'"
             )
-
-    def local_deformations(self, qf: np.ndarray) -> np.ndarray:
-        """Elongation ul [m] and the section rotations relative to the chord t1, t2 [rad]
-        of every element, shape (n_elements, 3)."""
-        de = self._element_dofs(qf)
-        return np.array([eq.cr_local(d, self.element_length)[3:] for d in de])
 
     def element_axes(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The co-rotational axes of every element: its chord (``equations.cr_local``).
