@@ -19,7 +19,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flexdae.errors import InputError, MeshError, check_choice, check_int, check_positive
+from flexdae.errors import (
+    InputError,
+    MeshError,
+    check_choice,
+    check_int,
+    check_number,
+    check_positive,
+)
 
 COMPONENTS = {"x": 0, "u": 0, "y": 1, "v": 1, "r": 2, "rz": 2, "theta": 2}
 COMPONENT_NAMES = ("x", "y", "r")
@@ -43,10 +50,14 @@ class Material:
         E [Pa].
     density : float
         rho [kg/m^3].
+    poissons_ratio : float, optional
+        nu [-], -1 < nu < 0.5; beams do not use it, plane continua
+        (``flexdae.fem.plane.PlaneElastic``) need it.
     """
 
     youngs_modulus: float
     density: float
+    poissons_ratio: float | None = None
 
     def __post_init__(self):
         object.__setattr__(
@@ -55,6 +66,14 @@ class Material:
             check_positive("Material", "youngs_modulus", self.youngs_modulus),
         )
         object.__setattr__(self, "density", check_positive("Material", "density", self.density))
+        if self.poissons_ratio is not None:
+            nu = check_number("Material", "poissons_ratio", self.poissons_ratio)
+            if not -1.0 < nu < 0.5:
+                raise InputError(
+                    f"Material: poissons_ratio must be in (-1, 0.5), got {self.poissons_ratio!r} "
+                    "(0.5 is incompressible, which plane strain cannot represent; steel is 0.3)"
+                )
+            object.__setattr__(self, "poissons_ratio", nu)
 
 
 @dataclass(frozen=True)
