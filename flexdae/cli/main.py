@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from flexdae.cli.mesh import add_mesh_command
 from flexdae.cli.run import add_run_command
 from flexdae.cli.stress import add_stress_command
 from flexdae.cli.study import add_study_commands
@@ -15,7 +16,8 @@ from flexdae.errors import FlexdaeError
 __all__ = ["build_parser", "main"]
 
 DESCRIPTION = (
-    "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress``."
+    "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress "
+    "| mesh``."
 )
 
 
@@ -27,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_export_commands(sub)
     add_workprecision_command(sub)
     add_stress_command(sub)
+    add_mesh_command(sub)
     return ap
 
 
