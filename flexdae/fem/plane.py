@@ -85,7 +85,7 @@ def _quote(items, n: int = _SHOW) -> str:
     return text + (f" ... ({len(items)} in all)" if len(items) > n else "")
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PlaneMesh:
     """A planar mesh of one cell type with named node sets (immutable, validated).
 
@@ -249,6 +249,13 @@ class PlaneMesh:
                 "flexible body must be one piece: remove stray cells, or merge duplicate "
                 "nodes on shared edges (gmsh: Coherence Mesh)"
             )
+
+    def __repr__(self) -> str:
+        sets = ", ".join(f"{k} ({v.size})" for k, v in self.node_sets.items()) or "none"
+        return (
+            f"PlaneMesh({self.name!r}: {self.n_nodes} nodes, {self.n_cells} {self.cell_type} "
+            f"cells, node sets {sets})"
+        )
 
     # -- construction --------------------------------------------------------
     @classmethod
@@ -552,7 +559,7 @@ def read_mesh(path) -> PlaneMesh:
 # -- plane elasticity ---------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PlaneElastic:
     """Plane-stress or plane-strain linear elasticity on a PlaneMesh.
 
@@ -606,6 +613,12 @@ class PlaneElastic:
         )
         check_choice("PlaneElastic", "plane", self.plane, ("stress", "strain"))
         check_choice("PlaneElastic", "mass", self.mass, ("consistent", "lumped"))
+
+    def __repr__(self) -> str:
+        return (
+            f"PlaneElastic({self.mesh!r}, plane {self.plane}, {self.mass} mass, "
+            f"thickness {self.thickness:g} m)"
+        )
 
     # -- sizes ---------------------------------------------------------------
     @property
