@@ -73,6 +73,9 @@ PARAMETERS = {
     "max_order": Parameter(
         5, "-", "highest BDF order of IDA, 1..5 (2: A-stable, for nodal rods at loose rtol)"
     ),
+    "elastic_atol": Parameter(
+        "length", "-", "elastic atol scale: length (every body) or deflection (each body's own)"
+    ),
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
     "beam_theory": Parameter(
         "linear", "-", "elastic energy of the rod: linear (the paper), von-karman or exact"
@@ -188,6 +191,7 @@ def _check_run_parameters(p: dict) -> None:
         )
     fd.errors.check_choice(part, "formulation", p["formulation"], ("ggl", "index3"))
     fd.errors.check_choice(part, "initial", p["initial"], ("undeformed", "quasi-static"))
+    fd.errors.check_choice(part, "elastic_atol", p["elastic_atol"], ("length", "deflection"))
     fd.errors.check_choice(part, "mass", p["mass"], ("lumped", "consistent"))
 
 
@@ -222,6 +226,7 @@ def run(progress=None, **params) -> fd.Results:
         formulation=p["formulation"],
         rtol=p["rtol"],
         max_order=p["max_order"],
+        elastic_atol=p["elastic_atol"],
         dt_out=p["dt_out"],
         initial=p["initial"],
         progress=progress,

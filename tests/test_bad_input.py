@@ -379,6 +379,12 @@ SIM_CASES = [
     ),
     pytest.param(
         0.1,
+        {"elastic_atol": "stiffness"},
+        ("elastic_atol", "stiffness", "deflection"),
+        id="elastic_atol unknown",
+    ),
+    pytest.param(
+        0.1,
         {"atol": [1e-6, 1e-6]},
         ("atol",),
         id="atol wrong length",

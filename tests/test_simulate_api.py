@@ -45,6 +45,7 @@ EXPECTED_DEFAULTS = {
     "first_step": 0.0,
     "max_step": 0.0,
     "max_order": 5,
+    "elastic_atol": "length",
     "linsolver": "auto",
     "jacobian": "analytic",
     "backend": "auto",

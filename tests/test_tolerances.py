@@ -116,3 +116,77 @@ def test_consistent_nodal_rod_runs_and_agrees_with_the_lumped_rod():
     assert lumped > 1e-2  # the rod does bend (16.8 mm)
     assert consistent == pytest.approx(lumped, rel=0.08)
     assert abs(consistent - refined) < abs(lumped - refined)
+
+
+# -- elastic_atol="deflection": each body's tolerance from its own deflection ----------
+def test_expected_deflection_is_the_simply_supported_beam_under_a_uniform_load():
+    """A consistent-mass Nodal rod's generalized inertia loads are the consistent load
+    vector, and cubic Hermite elements are nodally exact for a uniform load: the
+    mid-span deflection is 5 q L^4 / (384 E I), q = rho A a (Timoshenko & Gere, any
+    strength-of-materials table), to round-off."""
+    s = system(coords="Nodal", mass="consistent", elements=8)
+    rod = s.model.body("rod")
+    a = 1e3  # m/s^2
+    E = 2e11
+    I = np.pi * sc.ROD_DIAMETER**4 / 64
+    q = sc.ROD_MASS / sc.ROD_LENGTH * a
+    expected = 5 * q * sc.ROD_LENGTH**4 / (384 * E * I)
+    assert ida.expected_deflection(rod, a) == pytest.approx(expected, rel=1e-9)
+
+
+def test_deflection_tolerance_leaves_the_paper_rod_alone_and_tightens_a_stiff_one():
+    """0.1 d_b of the paper's rod (3.2 mm under L w^2 = 1.9e4 m/s^2) is above 1e-2 L
+    (3.05 mm), so its tolerances are unchanged; a rod 1e4 times stiffer deflects 1e4
+    times less and gets 1e-2 L / (0.1 d_b) = 9.5e3 times tighter ones."""
+    for E, ratio in ((2e11, 1.0), (2e15, 1e-2 * sc.ROD_LENGTH / 3.2e-7)):
+        s = system(coords="1N1C", youngs_modulus=E)
+        q, v, _, _ = consistent_state(s, 0.0, *s.model.initial_coordinates())
+        f = s.layout.elastic_coordinates("rod")
+        length = ida.tolerances(s, q, v, RTOL, "ggl")[f]
+        deflection = ida.tolerances(s, q, v, RTOL, "ggl", "deflection")[f]
+        np.testing.assert_allclose(deflection / length, 1 / ratio, rtol=2e-2)
+
+
+def _mid_span_error(youngs_modulus, rtol, elastic_atol, reference):
+    """Largest mid-span deflection error over half a revolution, as a fraction of the
+    reference run's peak (1N1C, undeformed start: the quasi-static start of a stiff
+    rod falls into IDA's order-1 trap, flexdae.solve.ida module docstring)."""
+    res = sc.run(
+        coords="1N1C",
+        youngs_modulus=youngs_modulus,
+        t_end=0.0125,
+        dt_out=1e-4,
+        rtol=rtol,
+        elastic_atol=elastic_atol,
+    )
+    y = sc.probes(res)["mid_y_local"]
+    return np.abs(y - reference).max() / np.abs(reference).max()
+
+
+def test_a_stiff_rod_gets_the_paper_rods_relative_accuracy_with_deflection_tolerances():
+    """The issue's check: a rod at E x 1e4 has the same relative accuracy of its
+    mid-span deflection history as the paper's rod at the same rtol, against runs at
+    rtol 1e-9 (measured 2026-12-18: paper 5.7e-4 / 2.6e-5 at rtol 1e-4 / 1e-5; stiff
+    9.6e-5 / 3.9e-5 with "deflection", 1.8e-2 / 1.1e-2 with "length", i.e. 32x and
+    416x the paper's). Bound: within 3x of the paper's with "deflection", and more
+    than 10x off with "length" (the bug this option fixes)."""
+    refs = {
+        E: sc.probes(
+            sc.run(
+                coords="1N1C",
+                youngs_modulus=E,
+                t_end=0.0125,
+                dt_out=1e-4,
+                rtol=1e-9,
+                elastic_atol="deflection",
+            )
+        )["mid_y_local"]
+        for E in (2e11, 2e15)
+    }
+    for rtol in (1e-4, 1e-5):
+        paper = _mid_span_error(2e11, rtol, "deflection", refs[2e11])
+        stiff = _mid_span_error(2e15, rtol, "deflection", refs[2e15])
+        loose = _mid_span_error(2e15, rtol, "length", refs[2e15])
+        print(f"rtol {rtol:.0e}: paper {paper:.2e}, stiff {stiff:.2e}, stiff 'length' {loose:.2e}")
+        assert stiff < 3 * paper
+        assert loose > 10 * paper

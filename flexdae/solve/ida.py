@@ -70,6 +70,34 @@ without inertia (lumped-mass rotations kept as coordinates: index-1
 algebraic, ``dae.equations.massless_rows``) keep their slope tolerance; their
 velocities, linear in the other velocities, leave the error test.
 
+That elastic scale is the same for every body, so a body much stiffer than the
+paper's rod is barely error-tested: at E x 1e4 (1N1C, half a revolution,
+against rtol 1e-9) its mid-span history was 1.8e-2 / 1.1e-2 of its peak off at
+rtol 1e-4 / 1e-5, against the paper's rod's 5.7e-4 / 2.6e-5. Option
+``elastic_atol="deflection"`` scales each body's elastic atol to its own
+expected deflection (``tolerances``, ``expected_deflection``): 9.6e-5 / 3.9e-5,
+the paper's accuracy, for 12,075 / 20,806 steps instead of 61 / 310 (measured
+2026-12-18). It is not the default because of the trap below.
+
+The quasi-static start's trap (GGL; the paper's 1N1C rod at rtol <= 1e-8, or
+a stiff rod with ``"deflection"`` at any rtol): IDA stays at BDF order 1 with a
+step of ~0.5 us for milliseconds (the paper's rod at rtol 1e-8: 5,482 steps and
+5,020 Jacobians in 0.025 s, against 972 and 36 from the undeformed start; the
+stiff rod at rtol 1e-4: 119,803 steps against 21,675). Measured, from the
+residual calls: every accepted step h is followed by an attempt at 2 h that
+fails the error test, and IDA never raises the order because the step changes
+at every step. At h the weighted predictor-corrector difference is 0.18, led by
+rod.x and v rod.y; at 2 h it is 3.3, led by the elastic velocities (v RC(2y)
+13.5, v N1 6.8): 35x where an order-1 error would grow 4x. The derivatives of
+q that IDA carries are then the backward-Euler difference quotients, h a / 2 =
+1e-3 m/s off v, and mu = 6.5e-3 takes the difference. It depends on the
+start, not on the order or the Jacobian: max_order 1..5, a difference-quotient
+Jacobian, lambda' in yp0 all keep it; first_step 1e-7 escaped it (641 steps),
+1e-6 and 1e-5 did not; starting with only the quasi-static displacements or
+only the quasi-static velocities escaped it too. Not understood further; with
+scikit-sundae exposing neither IDASetEtaMax nor the order, flexdae cannot
+steer IDA out of it. Use ``initial="undeformed"`` with the stiff tolerances.
+
 Output loop. All output times come back from one ``IDA.solve(t_out, ...)``
 call (scikit-sundae's C loop over IDASolve in normal mode, stopping at
 t_end); no Python runs per output time. The divergence bound and the
@@ -120,6 +148,7 @@ EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any 
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
+ELASTIC_ATOLS = ("length", "deflection")
 
 
 def check_option_names(args: tuple, options: dict) -> None:
@@ -163,6 +192,10 @@ def _check_options(opts: dict) -> dict:
         )
     if opts["backend"] not in BACKENDS:
         raise InputError(f"simulate: backend must be one of {BACKENDS}, got {opts['backend']!r}")
+    if opts["elastic_atol"] not in ELASTIC_ATOLS:
+        raise InputError(
+            f"simulate: elastic_atol must be one of {ELASTIC_ATOLS}, got {opts['elastic_atol']!r}"
+        )
     if opts["jacobian"] not in JACOBIANS:
         raise InputError(f"simulate: jacobian must be one of {JACOBIANS}, got {opts['jacobian']!r}")
     check_int("simulate", "max_num_steps", opts["max_num_steps"], minimum=1)
@@ -225,7 +258,9 @@ def length_scale(model: Model) -> float:
     return max(L) if L else 1.0
 
 
-def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndarray:
+def tolerances(
+    system: System, q0, v0, rtol: float, formulation: str, elastic_atol: str = "length"
+) -> np.ndarray:
     """Per-variable absolute tolerances (module docstring), shape (N,).
 
     Parameters
@@ -235,6 +270,13 @@ def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndar
         Consistent initial coordinates and velocities (v0 sets the frequency scale).
     rtol : float
     formulation : {"ggl", "index3"}
+    elastic_atol : {"length", "deflection"}
+        The translation scale of each body's elastic coordinates: ``"length"``
+        (default) 1e-2 L, L the model's length scale, for every body;
+        ``"deflection"`` min(1e-2 L, 0.1 d_b), d_b the body's static deflection under
+        a uniform acceleration L w_ref^2 (``expected_deflection``), so a stiff body's
+        deformation is error-tested to the same fraction of itself as a flexible one's
+        (the paper's rod: 0.1 d_b = 3.2 mm > 1e-2 L = 3.05 mm, unchanged).
 
     Returns
     -------
@@ -248,9 +290,13 @@ def tolerances(system: System, q0, v0, rtol: float, formulation: str) -> np.ndar
     aq = np.empty(system.nq)
     aq[L.translation_mask] = rtol * Lref
     aq[L.angle_mask] = rtol
+    accel = Lref * wref**2  # the inertia-load scale [m/s^2]
     for b in model.bodies:
         if b.n_elastic:
-            aq[L.elastic_coordinates(b.name)] = _elastic_tolerances(b, rtol * Lref * 1e-2)
+            scale = 1e-2 * Lref
+            if elastic_atol == "deflection":
+                scale = min(scale, 0.1 * expected_deflection(b, accel))
+            aq[L.elastic_coordinates(b.name)] = _elastic_tolerances(b, rtol * scale)
     n = L.size(formulation)
     atol = np.full(n, EXCLUDED)
     atol[: system.nq] = aq
@@ -272,6 +318,23 @@ def stiffest_frequency(model: Model) -> float:
     ``Results.summary`` says so when the steps show it."""
     freqs = [float(np.max(b.modes.frequencies, initial=0.0)) for b in model.bodies if b.n_elastic]
     return max(freqs, default=0.0)
+
+
+def expected_deflection(body, accel: float) -> float:
+    """The largest nodal translation [m] of a body's static deflection under a uniform
+    acceleration ``accel`` [m/s^2] across (body y) or along (body x) its frame, on its
+    reference conditions and in its own basis: u = Psi K^-1 (accel C[k]) with
+    C = sum w_k E_k the invariant of ``modes.Invariants`` (for the paper's simply
+    supported rod under accel across it, 5 q L^4 / (384 E I) with q = rho A accel, to the
+    discretization; tests/test_tolerances.py)."""
+    Psi = body.modes.Psi
+    loads = accel * body.inv.C.T  # (m, 2): the generalized inertia forces
+    try:
+        q = np.linalg.solve(body.K, loads)
+    except np.linalg.LinAlgError:
+        q = np.linalg.lstsq(body.K, loads, rcond=None)[0]
+    u = Psi @ q
+    return float(np.abs(np.vstack([u[0::3], u[1::3]])).max())
 
 
 def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
@@ -309,6 +372,7 @@ def simulate(
     first_step: float = 0.0,
     max_step: float = 0.0,
     max_order: int = 5,
+    elastic_atol: str = "length",
     linsolver: str = "auto",
     jacobian: str = "analytic",
     backend: str = "auto",
@@ -350,6 +414,11 @@ def simulate(
         Largest step size [s]; 0 (default) means no limit.
     max_order : int
         Largest BDF order, 1..5 (default 5).
+    elastic_atol : {"length", "deflection"}
+        Scale of the elastic coordinates' absolute tolerances (``tolerances``):
+        ``"length"`` (default) the same length for every body, ``"deflection"``
+        each body's own expected deflection, for bodies much stiffer than the
+        paper's rod (module docstring: why it is not the default).
     linsolver : {"auto", "dense", "lapackdense", "sparse"}
         Linear solver (module docstring).
     jacobian : {"analytic", "dq"}
@@ -425,7 +494,7 @@ def simulate(
             )
         atol = np.broadcast_to(atol, (N,)).copy()
     else:
-        atol = tolerances(system, q, v, rtol, formulation)
+        atol = tolerances(system, q, v, rtol, formulation, opts["elastic_atol"])
 
     counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
