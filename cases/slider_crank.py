@@ -83,6 +83,13 @@ PARAMETERS = {
     "geometric_stiffening": Parameter(
         False, "-", "synonym of beam_theory=von-karman (true), kept for older scripts"
     ),
+    "rod_mesh": Parameter(
+        "", "-", "2D mesh file of the rod's side view (x 0..L, y across, centred): a plane body"
+    ),
+    "rod_thickness": Parameter(
+        0.0, "m", "mesh rod thickness (0: the circular rod's area / the mesh's height)"
+    ),
+    "rod_poisson": Parameter(0.3, "-", "Poisson's ratio of the mesh rod"),
 }
 
 # Drawing of the rigid parts for export and animation (body-frame polylines [m]).
@@ -100,6 +107,9 @@ def build(**params) -> fd.Model:
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
     _check_run_parameters(p)
     omega = p["rpm"] * 2 * np.pi / 60
+    if p["rod_mesh"]:
+        modes, A, B, load = _mesh_rod(p)
+        return _assemble(p, omega, modes, beam_theory(p, "slider_crank"), A, B, load)
     sec = fd.Section.circle(ROD_DIAMETER)
     rho = ROD_MASS / (ROD_LENGTH * sec.area)
     beam = fd.Beam(
@@ -121,6 +131,64 @@ def build(**params) -> fd.Model:
         constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
         rotations="coordinates" if theory == "exact" else "condensed",
     )
+    return _assemble(p, omega, modes, theory, 1, n, load_node)
+
+
+def _mesh_rod(p: dict):
+    """The rod as a plane-stress body from ``rod_mesh``: RBE3 couplings ``A`` and ``B``
+    on the end edges x = 0 and x = L (the pins), ``load`` on the nodes across x = L/4;
+    the paper's simply supported frame (A.x, A.y, B.y held); density so that the rod
+    keeps its mass, thickness (default) so that it keeps its cross-section area."""
+    mesh = fd.read_mesh(p["rod_mesh"])
+    X = mesh.points
+    part = f"slider_crank: rod_mesh {p['rod_mesh']!r}"
+    tol = 1e-9 * ROD_LENGTH
+    if not (abs(X[:, 0].min()) < tol and abs(X[:, 0].max() - ROD_LENGTH) < tol):
+        raise fd.MeshError(
+            f"{part} spans x = {X[:, 0].min():g}..{X[:, 0].max():g} m; the rod's side view "
+            f"must run from x = 0 to x = L = {ROD_LENGTH} m"
+        )
+    height = float(X[:, 1].max() - X[:, 1].min())
+    thickness = p["rod_thickness"] or np.pi * ROD_DIAMETER**2 / 4 / height
+    fd.errors.check_positive("slider_crank", "rod_thickness", thickness)
+    across = {}
+    for name, x in (
+        ("A", 0.0),
+        ("B", ROD_LENGTH),
+        ("load", ROD_LENGTH / 4),
+        ("mid", ROD_LENGTH / 2),
+    ):
+        nodes = np.flatnonzero(np.abs(X[:, 0] - x) <= tol)
+        if nodes.size == 0:
+            raise fd.MeshError(
+                f"{part} has no nodes across x = {x:g} m, where the {name!r} section is "
+                "(pins at x = 0 and L, load at L/4, probe at L/2): put a line of nodes there "
+                "(a strip from flexdae mesh strip with nx a multiple of 4 has them)"
+            )
+        across[name] = nodes
+    del across["mid"]  # the probe: the mean of the nodes there (probes), not a coupling
+    couplings = [fd.Coupling(name, nodes) for name, nodes in across.items()]
+
+    def structure(density):
+        material = fd.Material(p["youngs_modulus"], density, poissons_ratio=p["rod_poisson"])
+        fe = fd.PlaneElastic(mesh, material, thickness, mass=p["mass"])
+        return fd.CoupledModel(fe, couplings)
+
+    rho = ROD_MASS / (structure(1.0).fe.area * thickness)
+    dof = {"load": "load.y"}
+    modes = fd.mode_set(
+        structure(rho),
+        p["coords"],
+        reference=["A.x", "A.y", "B.y"],
+        attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
+        constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
+    )
+    return modes, "A", "B", "load"
+
+
+def _assemble(p: dict, omega: float, modes, theory: str, A, B, load) -> fd.Model:
+    """The crank, the rod of ``modes`` pinned at its points ``A`` and ``B``, the slider,
+    the drive and the load at the rod's point ``load``."""
     # initial geometry: crank at crank_angle0, rod tip on the X axis
     a0, Lc = p["crank_angle0"], p["crank_length"]
     crank_tip = Lc * np.array([np.cos(a0), np.sin(a0)])
@@ -150,11 +218,11 @@ def build(**params) -> fd.Model:
         ),
         fd.RigidBody("slider", SLIDER_MASS, SLIDER_INERTIA, position=(slider_x, 0.0)),
         fd.Revolute("O", ("crank", "O"), ground=(0.0, 0.0)),
-        fd.Revolute("A", ("crank", "A"), ("rod", 1)),
-        fd.Revolute("B", ("rod", n), ("slider", "cm")),
+        fd.Revolute("A", ("crank", "A"), ("rod", A)),
+        fd.Revolute("B", ("rod", B), ("slider", "cm")),
         fd.Prismatic("slide", ("slider", "cm"), direction=(1.0, 0.0)),
         fd.Driver("drive", "crank", fd.Motion.constant_speed(omega, a0)),
-        fd.PointForce("load", ("rod", load_node), (0.0, -3 * ROD_MASS * GRAVITY)),
+        fd.PointForce("load", ("rod", load), (0.0, -3 * ROD_MASS * GRAVITY)),
     )
     return model
 
@@ -198,17 +266,19 @@ def _check_run_parameters(p: dict) -> None:
 def probes(results: fd.Results) -> dict:
     """The paper's outputs over time (names and signs as in the module docstring).
 
-    mid_y_local       local y deformation of the mid-span node [m]
+    mid_y_local       local y deformation of the mid-span node [m] (a mesh rod: the
+                      mean over its nodes across x = L/2)
     reaction_x_local  force ON the rod BY the slider, rod frame x [N] (>0: tension)
     reaction_y_local  the same, rod frame y [N]
     slider_x          global X of the slider [m]
     crank_torque      torque of the driver on the crank about +Z [N m]
     """
     defl = results.deformation("rod")
-    mid = defl.shape[1] // 2
+    rod = results.bodies["rod"]
+    mid = np.abs(rod.x0 - ROD_LENGTH / 2) <= 1e-9 * ROD_LENGTH  # the nodes across x = L/2
     reac = results.reaction("B", on="rod", frame="body")
     return {
-        "mid_y_local": defl[:, mid, 1],
+        "mid_y_local": defl[:, mid, 1].mean(axis=1),
         "reaction_x_local": reac[:, 0],
         "reaction_y_local": reac[:, 1],
         "slider_x": results.coordinates("slider")["x"],

@@ -1,8 +1,8 @@
 """flexdae: planar flexible multibody dynamics as residual DAEs on SUNDIALS IDA.
 
-Pipeline: fe (beam elements) -> modes (reduced bases, invariants) -> bodies ->
-constraints, forces -> model (state layout) -> dae (residual, Jacobian) ->
-solve (IDA) -> results.
+Pipeline: fe (beam elements; plane meshes and their couplings) -> modes
+(reduced bases, invariants) -> bodies -> constraints, forces -> model (state
+layout) -> dae (residual, Jacobian) -> solve (IDA) -> results.
 """
 
 import functools
@@ -20,6 +20,9 @@ from flexdae.errors import (
     SolverError,
 )
 from flexdae.fem.beam import Beam, Material, Section
+from flexdae.fem.coupling import CoupledModel, Coupling
+from flexdae.fem.plane import PlaneElastic, PlaneMesh, read_mesh, write_mesh
+from flexdae.fem.strip import strip_mesh
 from flexdae.mbs.bodies import Damping, FlexibleBody, RigidBody
 from flexdae.mbs.constraints import Driver, Motion, Prismatic, Revolute, Weld
 from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
@@ -44,6 +47,8 @@ def simulate(model, t_end, *args, **options):
 __all__ = [
     "BEAM_THEORIES",
     "Beam",
+    "CoupledModel",
+    "Coupling",
     "ConstraintError",
     "Damping",
     "Driver",
@@ -58,6 +63,8 @@ __all__ = [
     "ModeSetError",
     "Model",
     "ModelError",
+    "PlaneElastic",
+    "PlaneMesh",
     "Motion",
     "PointForce",
     "Prismatic",
@@ -73,6 +80,9 @@ __all__ = [
     "Weld",
     "craig_bampton",
     "mode_set",
+    "read_mesh",
     "scene",
     "simulate",
+    "strip_mesh",
+    "write_mesh",
 ]

@@ -64,7 +64,12 @@ UNITS = {
     "displacement_global": ("|elastic displacement|", "mm", 1e3),
     "velocity": ("|velocity|", "m/s", 1.0),
     "rotation": ("elastic rotation", "mrad", 1e3),
+    "von_mises": ("von Mises stress", "MPa", 1e-6),
 }
+
+# corner nodes of the mesh bodies' cells (meshio names; VTK's node order puts the
+# corners first), drawn as flat polygons
+CORNERS = {"triangle": 3, "triangle6": 3, "quad": 4, "quad9": 4}
 
 
 # -- data ------------------------------------------------------------------------------
@@ -79,6 +84,7 @@ class Shape:
     verts: np.ndarray  # (v,) point indices
     point_data: dict = field(default_factory=dict)
     cell_data: dict = field(default_factory=dict)  # over lines
+    faces: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # VTK
 
 
 @dataclass
@@ -90,9 +96,11 @@ class Series:
     frames: list
 
 
-def _kind(name, point_data) -> str:
+def _kind(name, point_data, faces=()) -> str:
     if "reference_position" in point_data and "rotation" in point_data:
         return "flexible"
+    if "reference_position" in point_data and len(faces):
+        return "mesh"  # a plane body (flexdae.post.export: its own cells, no rotation)
     if "velocity" in point_data:
         return "rigid"
     return "ground"
@@ -101,14 +109,32 @@ def _kind(name, point_data) -> str:
 def _shape_from_part(part) -> Shape:
     lines = np.zeros((0, 2), dtype=np.int64)
     verts = np.zeros(0, dtype=np.int64)
+    polygons = []
     for t, c in part.cells:
         if t == "line":
             lines = np.vstack([lines, c])
         elif t == "vertex":
             verts = np.concatenate([verts, c[:, 0]])
+        elif t in CORNERS:
+            polygons.append(np.asarray(c)[:, : CORNERS[t]])
+    faces = _faces(polygons)
+    kind = "mesh" if len(faces) else part.kind
     return Shape(
-        part.name, part.kind, part.points, lines, verts, dict(part.point_data), dict(part.cell_data)
+        part.name,
+        kind,
+        part.points,
+        lines,
+        verts,
+        dict(part.point_data),
+        dict(part.cell_data),
+        faces,
     )
+
+
+def _faces(polygons) -> np.ndarray:
+    """Flat VTK faces [n, i0, ..., n, j0, ...] of corner-index arrays (c, n)."""
+    out = [np.column_stack([np.full(len(c), c.shape[1]), c]).ravel() for c in polygons]
+    return np.concatenate(out).astype(np.int64) if out else np.zeros(0, dtype=np.int64)
 
 
 def _shape_from_vtk(name, mesh) -> Shape:
@@ -116,13 +142,23 @@ def _shape_from_vtk(name, mesh) -> Shape:
     cd = mesh.cells_dict
     lines = np.asarray(cd.get(pv.CellType.LINE, np.zeros((0, 2))), dtype=np.int64)
     verts = np.asarray(cd.get(pv.CellType.VERTEX, np.zeros((0, 1))), dtype=np.int64)[:, 0]
+    polygons = [
+        np.asarray(cd[ct], dtype=np.int64)[:, :n]
+        for ct, n in (
+            (pv.CellType.TRIANGLE, 3),
+            (pv.CellType.QUADRATIC_TRIANGLE, 3),
+            (pv.CellType.QUAD, 4),
+            (pv.CellType.BIQUADRATIC_QUAD, 4),
+        )
+        if ct in cd
+    ]
+    faces = _faces(polygons)
     pdata = {k: np.asarray(mesh.point_data[k]) for k in mesh.point_data}
     cdata = {}
     if len(verts) == 0:
         cdata = {k: np.asarray(mesh.cell_data[k]) for k in mesh.cell_data}
-    return Shape(
-        name, _kind(name, pdata), np.asarray(mesh.points, float), lines, verts, pdata, cdata
-    )
+    kind = _kind(name, pdata, faces)
+    return Shape(name, kind, np.asarray(mesh.points, float), lines, verts, pdata, cdata, faces)
 
 
 def read_pvd(path) -> list[tuple[float, int, str, Path]]:
@@ -286,6 +322,7 @@ class _Drawn:
     vert_points: np.ndarray  # (v, 3)
     scalars: np.ndarray | None = None  # (p,) point values, already scaled to display units
     reference: np.ndarray | None = None  # (2, 3): chord of the undeformed frame
+    faces: np.ndarray | None = None  # mesh bodies: flat VTK faces
 
 
 def _segments_flat(pairs: np.ndarray) -> np.ndarray:
@@ -293,7 +330,22 @@ def _segments_flat(pairs: np.ndarray) -> np.ndarray:
 
 
 def _draw(shape: Shape, fieldname, magnify, refine) -> _Drawn:
-    """A body's drawing: one polyline per element, values per point (cell values held)."""
+    """A body's drawing: one polyline per element, values per point (cell values held);
+    a mesh body: its cells' corner polygons at R + A (s0 + k u)."""
+    if shape.kind == "mesh":
+        pd = shape.point_data
+        pts = pd["reference_position"] + magnify * pd["displacement_global"]
+        scalars = None
+        if fieldname is not None:
+            v, where = _values(shape, fieldname)
+            if where != "point":
+                raise InputError(
+                    f"field {fieldname!r} of mesh body {shape.name!r} is not point data"
+                )
+            scalars = v
+        return _Drawn(
+            "mesh", pts, np.zeros(0, np.int64), np.zeros((0, 3)), scalars, None, shape.faces
+        )
     if shape.kind != "flexible":
         return _Drawn(
             shape.kind, shape.points, _segments_flat(shape.lines), shape.points[shape.verts]
@@ -355,7 +407,7 @@ def default_magnify(series_list, fraction: float = 0.10) -> float:
             for ser in series_list
             for f in ser.frames
             for s in f.values()
-            if s.kind == "flexible"
+            if s.kind in ("flexible", "mesh")
         ),
         default=0.0,
     )
@@ -465,7 +517,32 @@ class _Scene:
             first = self.drawn[c][0]
             meshes = {}
             for name, d in first.items():
-                if d.kind == "flexible":
+                if d.kind == "mesh":
+                    surf = self._surface(d)
+                    kw = {"color": (0.2, 0.4, 0.8)}
+                    if field is not None:
+                        kw = {
+                            "scalars": "value",
+                            "clim": clim,
+                            "cmap": cmap,
+                            "show_scalar_bar": c == n - 1,
+                            "scalar_bar_args": {
+                                "title": bar_title,
+                                "vertical": True,
+                                "position_x": self.bar_x,
+                                "position_y": 0.12,
+                                "width": 0.06 * n,
+                                "height": 0.66,
+                                "fmt": "%.3g",
+                                "color": "black",
+                                "title_font_size": fs,
+                                "label_font_size": fs,
+                                "n_labels": 5,
+                            },
+                        }
+                    pl.add_mesh(surf, show_edges=True, edge_color=(0.3, 0.3, 0.3), **kw)
+                    meshes[name] = {"surface": surf}
+                elif d.kind == "flexible":
                     ref = pv.PolyData(d.reference.copy(), lines=np.array([2, 0, 1]))
                     pl.add_mesh(ref, color=REFERENCE_COLOR, line_width=2)
                     tube = self._tube(d)
@@ -527,6 +604,12 @@ class _Scene:
             poly.point_data["value"] = d.scalars
         return poly.tube(radius=self.radius, n_sides=16, capping=False)
 
+    def _surface(self, d: _Drawn):
+        poly = self.pv.PolyData(d.points.copy(), faces=d.faces)
+        if d.scalars is not None:
+            poly.point_data["value"] = d.scalars
+        return poly
+
     def _segments(self, d: _Drawn, r):
         return self.pv.PolyData(d.points.copy(), lines=d.lines).tube(radius=r, n_sides=12)
 
@@ -560,7 +643,9 @@ class _Scene:
                 m = self.meshes[c].get(name)
                 if m is None:
                     raise InputError(f"{ser.label}: body {name!r} appears after the first frame")
-                if d.kind == "flexible":
+                if d.kind == "mesh":
+                    m["surface"].copy_from(self._surface(d))
+                elif d.kind == "flexible":
                     m["tube"].copy_from(self._tube(d))
                     m["ref"].points = d.reference
                 elif d.kind == "rigid":

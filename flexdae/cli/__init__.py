@@ -1,4 +1,4 @@
-"""Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress``.
+"""Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress | mesh``.
 
 One module per command group, each registering its subcommands on the
 parser of ``flexdae.cli.main``; what they share is in ``flexdae.cli.common``.

@@ -8,78 +8,17 @@ Examples::
     flexdae mesh strip --length 1 --height 0.1 --nx 40 --ny 4 --order 2 rod.vtu
     flexdae mesh strip --length 1 --height 0.1 --nx 40 --ny 4 --cell triangle rod.msh
 
-The node sets (``left``, ``right``, ``mid``) travel with the file:
-``flexdae.fem.plane.read_mesh`` reads them back. A gmsh ``.msh`` file (format
-2.2) carries each as a physical group of vertex cells; other formats (VTU,
-VTK, XDMF) as a point-data mask ``nodeset:NAME`` (1 = member).
+The node sets (``left``, ``right``, ``mid``) travel with the file
+(``flexdae.fem.plane.write_mesh`` writes them, ``read_mesh`` reads them back).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from flexdae.errors import InputError
-
-__all__ = ["add_mesh_command", "cmd_mesh_strip", "write_mesh"]
-
-
-def write_mesh(mesh, path) -> Path:
-    """Write a ``PlaneMesh`` with meshio, node sets included (see the module docstring).
-
-    Parameters
-    ----------
-    mesh : flexdae.fem.plane.PlaneMesh
-    path : str or Path
-        The extension picks the format (``.msh`` is written as gmsh 2.2).
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
-    import meshio
-    import numpy as np
-
-    from flexdae.fem.plane import NODESET_PREFIX
-
-    path = Path(path)
-    points = np.column_stack([mesh.points, np.zeros(mesh.n_nodes)])
-    if path.suffix.lower() == ".msh":
-        blocks = [meshio.CellBlock(mesh.cell_type, mesh.cells)]
-        physical = [np.zeros(mesh.n_cells, dtype=int)]  # 0: no physical group
-        geometrical = [np.ones(mesh.n_cells, dtype=int)]
-        field_data = {}
-        for tag, (name, nodes) in enumerate(mesh.node_sets.items(), start=1):
-            blocks.append(meshio.CellBlock("vertex", nodes[:, None]))
-            physical.append(np.full(nodes.size, tag))
-            geometrical.append(np.full(nodes.size, tag))
-            field_data[name] = np.array([tag, 0])
-        out = meshio.Mesh(
-            points,
-            blocks,
-            cell_data={"gmsh:physical": physical, "gmsh:geometrical": geometrical},
-            field_data=field_data,
-        )
-        kwargs = {"file_format": "gmsh22", "binary": False}
-    else:
-        masks = {}
-        for name, nodes in mesh.node_sets.items():
-            mask = np.zeros(mesh.n_nodes, dtype=np.uint8)
-            mask[nodes] = 1
-            masks[NODESET_PREFIX + name] = mask
-        out = meshio.Mesh(points, [meshio.CellBlock(mesh.cell_type, mesh.cells)], point_data=masks)
-        kwargs = {}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        meshio.write(path, out, **kwargs)
-    except (KeyError, ValueError, meshio.WriteError) as e:
-        raise InputError(
-            f"mesh file {str(path)!r}: meshio cannot write this format ({e}); use .vtu or .msh"
-        ) from e
-    return path
+__all__ = ["add_mesh_command", "cmd_mesh_strip"]
 
 
 def cmd_mesh_strip(args) -> None:
+    from flexdae.fem.plane import write_mesh
     from flexdae.fem.strip import strip_mesh
 
     mesh = strip_mesh(args.length, args.height, args.nx, args.ny, cell=args.cell, order=args.order)

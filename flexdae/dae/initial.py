@@ -200,10 +200,8 @@ def _too_large(system, q, qf_new, el) -> bool:
     q[el] = qf_new
     for b in system.model.bodies:
         if b.n_elastic:
-            Psi = b.modes.Psi
-            trans = Psi[np.arange(Psi.shape[0]) % 3 != 2]
             qf = q[system.layout.elastic_coordinates(b.name)]
-            if np.abs(trans @ qf).max() > b.modes.beam.length:
+            if np.abs(b.modes.translations @ qf).max() > b.modes.length:
                 return True
     return False
 

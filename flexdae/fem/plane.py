@@ -46,6 +46,7 @@ __all__ = [
     "PlaneElastic",
     "PlaneMesh",
     "read_mesh",
+    "write_mesh",
 ]
 
 log = logging.getLogger(__name__)
@@ -557,6 +558,61 @@ def read_mesh(path) -> PlaneMesh:
 
 
 # -- plane elasticity ---------------------------------------------------------
+
+
+def write_mesh(mesh, path) -> Path:
+    """Write a ``PlaneMesh`` with meshio, node sets included (the inverse of ``read_mesh``).
+
+    Parameters
+    ----------
+    mesh : flexdae.fem.plane.PlaneMesh
+    path : str or Path
+        The extension picks the format. A gmsh ``.msh`` file (format 2.2) carries
+        each node set as a physical group of vertex cells; other formats (VTU, VTK,
+        XDMF) as a point-data mask ``nodeset:NAME`` (1 = member).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    import meshio
+
+    path = Path(path)
+    points = np.column_stack([mesh.points, np.zeros(mesh.n_nodes)])
+    if path.suffix.lower() == ".msh":
+        blocks = [meshio.CellBlock(mesh.cell_type, mesh.cells)]
+        physical = [np.zeros(mesh.n_cells, dtype=int)]  # 0: no physical group
+        geometrical = [np.ones(mesh.n_cells, dtype=int)]
+        field_data = {}
+        for tag, (name, nodes) in enumerate(mesh.node_sets.items(), start=1):
+            blocks.append(meshio.CellBlock("vertex", nodes[:, None]))
+            physical.append(np.full(nodes.size, tag))
+            geometrical.append(np.full(nodes.size, tag))
+            field_data[name] = np.array([tag, 0])
+        out = meshio.Mesh(
+            points,
+            blocks,
+            cell_data={"gmsh:physical": physical, "gmsh:geometrical": geometrical},
+            field_data=field_data,
+        )
+        kwargs = {"file_format": "gmsh22", "binary": False}
+    else:
+        masks = {}
+        for name, nodes in mesh.node_sets.items():
+            mask = np.zeros(mesh.n_nodes, dtype=np.uint8)
+            mask[nodes] = 1
+            masks[NODESET_PREFIX + name] = mask
+        out = meshio.Mesh(points, [meshio.CellBlock(mesh.cell_type, mesh.cells)], point_data=masks)
+        kwargs = {}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        meshio.write(path, out, **kwargs)
+    except (KeyError, ValueError, meshio.WriteError) as e:
+        raise InputError(
+            f"mesh file {str(path)!r}: meshio cannot write this format ({e}); use .vtu or .msh"
+        ) from e
+    return path
 
 
 @dataclass(frozen=True, eq=False, repr=False)

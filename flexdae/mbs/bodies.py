@@ -194,15 +194,18 @@ class Damping:
 
 
 class FlexibleBody(Body):
-    """An elastic beam in floating-frame coordinates (nodal or modal).
+    """An elastic beam or plane continuum in floating-frame coordinates (nodal or modal).
 
     Parameters
     ----------
     name : str
     modes : ModeSet
-        The reduced basis (``mode_set(beam, "1N1C")``, ``"Nodal"``, ...). Its
-        reference conditions define the body frame: for the simply supported
-        set the frame's x axis runs from node 1 to node n.
+        The reduced basis (``mode_set(beam, "1N1C")``, ``"Nodal"``, ...), of a
+        Beam or of a mesh body (``flexdae.fem.coupling.CoupledModel``, whose
+        points are its couplings' names and its nodes). Its reference conditions
+        define the body frame: for the simply supported set the frame's x axis
+        runs from node 1 to node n (a mesh body: through the points whose x, y
+        and y are held).
     damping : Damping or None
         Default none, as the paper.
     beam_theory : {"linear", "von-karman", "exact"}
@@ -211,7 +214,8 @@ class FlexibleBody(Body):
         strain u' + v'^2/2, moderate rotations; ``VonKarman``) or ``"exact"``
         (geometrically exact co-rotational elements, rotations of any size with
         small strains; ``ExactBeam``). Nonlinear energies are evaluated on the
-        full mesh at d = Psi q_f and projected on the basis.
+        full mesh at d = Psi q_f and projected on the basis. Mesh bodies are
+        linear (small strains and rotations within the floating frame).
     geometric_stiffening : bool
         Synonym of ``beam_theory="von-karman"`` (True) kept for older scripts.
     position, angle, velocity, angular_velocity
@@ -252,6 +256,12 @@ class FlexibleBody(Body):
         self.damping = damping
         self.D = damping.matrix(modes.K, modes.M) if damping else np.zeros_like(modes.K)
         self.beam_theory = _beam_theory(name, beam_theory, geometric_stiffening)
+        if not modes.is_beam and self.beam_theory != "linear":
+            raise InputError(
+                f"FlexibleBody {name!r}: beam_theory={self.beam_theory!r} needs a beam; "
+                f"a mesh body ({type(modes.structure).__name__}) is linear: leave "
+                "beam_theory out"
+            )
         from flexdae.modes.stiffening import beam_energy
 
         self.stiffening = beam_energy(modes, self.beam_theory)
@@ -262,7 +272,14 @@ class FlexibleBody(Body):
         return self.modes.beam
 
     def point(self, where) -> PointOp:
-        """Node ``where`` (1..n, or ``"node3"``) as a body point."""
+        """Node ``where`` (1..n, or ``"node3"``) as a body point; on a mesh body also
+        a coupling's point by its name (``"A"``)."""
+        if not self.modes.is_beam:
+            try:
+                s0, E = self.modes.point_matrix(where)
+            except (InputError, ModelError) as e:
+                raise ModelError(f"flexible body {self.name!r}: point {where!r}: {e}") from None
+            return PointOp(s0, E)
         node = where
         if isinstance(where, str) and where.startswith("node"):
             node = where[4:]

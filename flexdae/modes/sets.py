@@ -64,6 +64,7 @@ as a sparse product; any other structure takes the dense path.
 from __future__ import annotations
 
 import difflib
+import functools
 import logging
 import re
 import time
@@ -462,6 +463,42 @@ class ModeSet:
     def nodal_displacements(self, qf: np.ndarray) -> np.ndarray:
         """Full DOF vector(s) u = Psi q_f; qf shape (..., m) -> (..., ndof)."""
         return np.asarray(qf) @ self.Psi.T
+
+    @property
+    def is_beam(self) -> bool:
+        return isinstance(self.structure, Beam)
+
+    @functools.cached_property
+    def translations(self) -> np.ndarray:
+        """Node translations per unit q_f in the body frame, shape (2 n_nodes, m) [m]:
+        rows x, y of node 1, then node 2, ... (a beam's x, y rows of Psi; a mesh
+        body's mesh nodes, T Psi, with the nodes its couplings eliminated)."""
+        if self.is_beam:
+            return np.ascontiguousarray(self.Psi[np.arange(self.Psi.shape[0]) % 3 != 2])
+        return np.asarray(self.structure.T @ self.Psi)
+
+    @property
+    def rotations(self) -> np.ndarray:
+        """Nodal rotations per unit q_f, shape (n_nodes, m) for a beam, (0, m) for a
+        plane continuum (its nodes have no rotation DOF)."""
+        if self.is_beam:
+            return self.Psi[2::3]
+        return np.zeros((0, self.Psi.shape[1]))
+
+    @property
+    def length(self) -> float:
+        """The body's size [m]: a beam's length, a mesh's bounding-box diagonal."""
+        if self.is_beam:
+            return float(self.structure.length)
+        return float(self.structure.length_scale)
+
+    @property
+    def reference_positions(self) -> np.ndarray:
+        """Undeformed node positions in the body frame, shape (n_nodes, 2) [m]."""
+        if self.is_beam:
+            x = self.structure.x
+            return np.column_stack([x, np.zeros_like(x)])
+        return np.asarray(self.structure.node_positions(), dtype=float)
 
 
 # --------------------------------------------------------------------------

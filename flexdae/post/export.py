@@ -4,9 +4,13 @@ The last stage of the pipeline and the only flexdae module that imports
 meshio (lazily, in the writer). It turns a ``Results`` into one small mesh
 per body per output time:
 
-* a flexible body is a polyline through its finite-element nodes (the full FE
+* a flexible beam is a polyline through its finite-element nodes (the full FE
   mesh also for modal bodies: u = Psi q_f gives every nodal DOF), with point
-  and cell data (below);
+  and cell data (below); a mesh body (plane continuum) is its own mesh, its
+  cells of the mesh's type, with the point data below but ``rotation`` and, in
+  place of the beam's cell data, ``stress`` (n, 3) sigma_xx, sigma_yy, sigma_xy
+  and ``von_mises`` (n,) [Pa], in the body frame, nodal averages over the cells
+  (``PlaneElastic.stress``);
 * a rigid body is the polyline of the body-frame points given in
   ``geometry[name]`` (or several polylines), by default one vertex at its
   frame origin;
@@ -76,6 +80,7 @@ import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, ModelError
 from flexdae.fem.beam import Beam
+from flexdae.fem.plane import PlaneElastic
 from flexdae.modes.stiffening import BeamEnergy
 
 logger = logging.getLogger(__name__)
@@ -189,11 +194,14 @@ def beams_from_model(model) -> dict[str, Beam | BeamEnergy]:
     """
     from flexdae.mbs.bodies import FlexibleBody
 
-    return {
-        b.name: b.beam if b.stiffening is None else b.stiffening
-        for b in model.bodies
-        if isinstance(b, FlexibleBody)
-    }
+    out = {}
+    for b in model.bodies:
+        if isinstance(b, FlexibleBody):
+            if not b.modes.is_beam:  # a mesh body: its plane FE model, for the stresses
+                out[b.name] = b.modes.structure.fe
+            else:
+                out[b.name] = b.beam if b.stiffening is None else b.stiffening
+    return out
 
 
 # -- snapshots -------------------------------------------------------------------------
@@ -265,6 +273,13 @@ class _Exporter:
                 raise ModelError(f"beams: body {name!r} is rigid; give beams of flexible bodies")
             if isinstance(beam, BeamEnergy):
                 beam = beam.modes.beam
+            if isinstance(beam, PlaneElastic):
+                if 2 * beam.n_nodes != bodies[name].Psi.shape[0]:
+                    raise ModelError(
+                        f"beams[{name!r}]: mesh {beam.mesh.name!r} has {beam.n_nodes} nodes, "
+                        f"the body {bodies[name].Psi.shape[0] // 2}: not the mesh of this run"
+                    )
+                continue
             if not isinstance(beam, Beam):
                 raise InputError(
                     f"beams[{name!r}] must be a flexdae.Beam or the body's BeamEnergy "
@@ -300,26 +315,35 @@ class _Exporter:
         R, Rd = r.q[:, sl][:, :2], r.v[:, sl][:, :2]
         u = r.nodal_displacements(name)  # (T, ndof)
         ud = r.v[:, sl][:, 3:] @ b.Psi.T
-        d = np.stack([u[:, 0::3], u[:, 1::3]], axis=-1)  # (T, n, 2)
-        dd = np.stack([ud[:, 0::3], ud[:, 1::3]], axis=-1)
-        s = d.copy()
-        s[..., 0] += b.x0[None, :]
+        k = b.node_dofs  # 3 for a beam (x, y, rotation), 2 for a mesh body
+        d = np.stack([u[:, 0::k], u[:, 1::k]], axis=-1)  # (T, n, 2)
+        dd = np.stack([ud[:, 0::k], ud[:, 1::k]], axis=-1)
+        y0 = np.zeros_like(b.x0) if b.y0 is None else b.y0
+        s0 = np.column_stack([b.x0, y0])
+        s = d + s0[None]
         A = np.moveaxis(np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]]), -1, 0)
         As = np.einsum("tij,tnj->tni", A, s)
         Ad = np.einsum("tij,tnj->tni", A, d)
-        s0 = np.column_stack([b.x0, np.zeros_like(b.x0)])
         # B s theta' = A Itilde s theta' ; Itilde (x, y) = (-y, x)
         Bs = np.stack([-As[..., 1], As[..., 0]], axis=-1) * w[:, None, None]
         data = {
             "pos": R[:, None, :] + As,
             "displacement": d,
             "displacement_global": Ad,
-            "rotation": u[:, 2::3],
             "reference_position": R[:, None, :] + np.einsum("tij,nj->tni", A, s0),
             "velocity": Rd[:, None, :] + Bs + np.einsum("tij,tnj->tni", A, dd),
         }
-        if name in self.beams:
-            data["cells"] = element_forces(self.beams[name], u)
+        if k == 3:
+            data["rotation"] = u[:, 2::3]
+        fe = self.beams.get(name)
+        if isinstance(fe, PlaneElastic):  # nodal stresses of the plane body, body frame
+            sig = np.empty(d.shape[:2] + (3,))
+            vm = np.empty(d.shape[:2])
+            for i in range(d.shape[0]):
+                sig[i], vm[i] = fe.stress(d[i].reshape(-1))
+            data["stress"], data["von_mises"] = sig, vm
+        elif fe is not None:
+            data["cells"] = element_forces(fe, u)
         self._cache[name] = data
         return data
 
@@ -332,19 +356,18 @@ class _Exporter:
         if b.kind == "flexible":
             d = self._flex(name)
             n = d["pos"].shape[1]
-            seg = np.column_stack([np.arange(n - 1), np.arange(1, n)]).astype(np.int64)
-            pdata = {
-                key: (_xyz(d[key][k]) if d[key].ndim == 3 else d[key][k].copy())
-                for key in (
-                    "displacement",
-                    "displacement_global",
-                    "rotation",
-                    "reference_position",
-                    "velocity",
-                )
-            }
+            if b.cells is not None:  # a mesh body: its own cells
+                cells = [(b.cell_type, np.asarray(b.cells, dtype=np.int64))]
+            else:
+                seg = np.column_stack([np.arange(n - 1), np.arange(1, n)]).astype(np.int64)
+                cells = [("line", seg)]
+            vectors = ("displacement", "displacement_global", "reference_position", "velocity")
+            pdata = {key: _xyz(d[key][k]) for key in vectors}
+            for key in ("rotation", "stress", "von_mises"):
+                if key in d:
+                    pdata[key] = d[key][k].copy()
             cdata = {key: val[k].copy() for key, val in d.get("cells", {}).items()}
-            return Part(name, "flexible", _xyz(d["pos"][k]), [("line", seg)], pdata, cdata)
+            return Part(name, "flexible", _xyz(d["pos"][k]), cells, pdata, cdata)
         c = r.coordinates(name)
         lines = self.geometry.get(name, [np.zeros((1, 2))])
         s, cells = _cells(lines)

@@ -21,7 +21,9 @@ HDF5 schema (``Results.save``; h5py)::
     /bodies/<name>        attrs: slice (start, stop), kind, labels (JSON),
                                  beam_theory (optional: flexible bodies whose
                                  theory was recorded)
-                          Psi (ndof, m), x0 (n,) for flexible bodies
+                          Psi (ndof, m), x0 (n,) for flexible bodies;
+                          mesh bodies also y0 (n,), cells (n_cells, k) and
+                          attrs node_dofs (2), cell_type (meshio name)
     /joints/<name>        attrs: slice, bodies (JSON list)
     /joints/<name>/<body>/force (T, 2) global force ON <body> BY the joint [N]
     /joints/<name>/<body>/moment (T,) couple ON <body> [N m]
@@ -126,6 +128,14 @@ class BodyInfo:
         gives the nodal DOFs their meaning at large deflections (nodal rotations
         are slopes for von Karman, section angles for the exact theory); None if
         not recorded (``Results.with_beam_theories``).
+    node_dofs : int
+        Rows of Psi per node: 3 for a beam (x, y, rotation), 2 for a mesh body
+        (x, y; Psi is then the mesh nodes' translations, ``ModeSet.translations``).
+    y0 : ndarray, shape (n_nodes,), or None
+        Undeformed node ordinates in the body frame [m] (mesh bodies; beams: 0).
+    cells : ndarray, shape (n_cells, k), or None
+        A mesh body's cells (0-based node indices), of meshio type ``cell_type``.
+    cell_type : str or None
     """
 
     name: str
@@ -135,11 +145,37 @@ class BodyInfo:
     x0: np.ndarray | None = None  # (n_nodes,)
     labels: tuple = ()
     beam_theory: str | None = None
+    node_dofs: int = 3
+    y0: np.ndarray | None = None
+    cells: np.ndarray | None = None
+    cell_type: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "Psi", _frozen(self.Psi))
         object.__setattr__(self, "x0", _frozen(self.x0))
+        object.__setattr__(self, "y0", _frozen(self.y0))
+        object.__setattr__(self, "cells", _frozen(self.cells))
         object.__setattr__(self, "labels", tuple(self.labels))
+
+    @classmethod
+    def of_modes(cls, name: str, sl: slice, modes) -> BodyInfo:
+        """The record of a flexible body with mode set ``modes`` (a beam's or a mesh's)."""
+        if modes.is_beam:
+            return cls(name, sl, "flexible", modes.Psi, modes.structure.x, modes.labels)
+        X = modes.reference_positions
+        mesh = modes.structure.fe.mesh
+        return cls(
+            name,
+            sl,
+            "flexible",
+            modes.translations,
+            X[:, 0],
+            modes.labels,
+            node_dofs=2,
+            y0=X[:, 1],
+            cells=mesh.cells,
+            cell_type=mesh.cell_type,
+        )
 
 
 STABILITY_HINT_STEPS = 5000  # below this many steps the hint is not worth a line
@@ -311,7 +347,8 @@ class Results:
     def deformation(self, body: str) -> np.ndarray:
         """Node translations in the body frame, shape (T, n_nodes, 2) [m]."""
         u = self.nodal_displacements(body)
-        return np.stack([u[:, 0::3], u[:, 1::3]], axis=-1)
+        k = self._body(body).node_dofs
+        return np.stack([u[:, 0::k], u[:, 1::k]], axis=-1)
 
     def node_positions(self, body: str) -> np.ndarray:
         """Global node positions, shape (T, n_nodes, 2) [m]."""
@@ -319,6 +356,8 @@ class Results:
         c = self.coordinates(body)
         s = self.deformation(body)
         s[..., 0] += b.x0[None, :]
+        if b.y0 is not None:
+            s[..., 1] += b.y0[None, :]
         ct, st = np.cos(c["theta"])[:, None], np.sin(c["theta"])[:, None]
         X = c["x"][:, None] + ct * s[..., 0] - st * s[..., 1]
         Y = c["y"][:, None] + st * s[..., 0] + ct * s[..., 1]
@@ -413,6 +452,13 @@ class Results:
                 if b.Psi is not None:
                     g["Psi"] = b.Psi
                     g["x0"] = b.x0
+                if b.node_dofs != 3:
+                    g.attrs["node_dofs"] = b.node_dofs
+                for key in ("y0", "cells"):
+                    if getattr(b, key) is not None:
+                        g[key] = getattr(b, key)
+                if b.cell_type is not None:
+                    g.attrs["cell_type"] = b.cell_type
             gj = h.create_group("joints")
             for name, j in self.joints.items():
                 g = gj.create_group(name)
@@ -492,6 +538,10 @@ class Results:
                 r.dataset(g, "x0") if flexible else None,
                 tuple(r.json_attr(g, "labels")),
                 str(g.attrs["beam_theory"]) if "beam_theory" in g.attrs else None,
+                int(g.attrs.get("node_dofs", 3)),
+                r.dataset(g, "y0") if "y0" in g else None,
+                r.dataset(g, "cells") if "cells" in g else None,
+                str(g.attrs["cell_type"]) if "cell_type" in g.attrs else None,
             )
         joints = {}
         for name, g in r.group(h, "joints").items():

@@ -249,8 +249,7 @@ def _output_times(opts, t0: float, t_end: float) -> np.ndarray:
 
 
 def length_scale(model: Model) -> float:
-    sizes = [getattr(getattr(b, "modes", None), "beam", None) for b in model.bodies]
-    L = [s.length for s in sizes if s is not None]
+    L = [b.modes.length for b in model.bodies if getattr(b, "modes", None) is not None]
     for b in model.bodies:
         pts = getattr(b, "points", {})
         L += [float(np.linalg.norm(p)) for p in pts.values()]
@@ -327,14 +326,12 @@ def expected_deflection(body, accel: float) -> float:
     C = sum w_k E_k the invariant of ``modes.Invariants`` (for the paper's simply
     supported rod under accel across it, 5 q L^4 / (384 E I) with q = rho A accel, to the
     discretization; tests/test_tolerances.py)."""
-    Psi = body.modes.Psi
     loads = accel * body.inv.C.T  # (m, 2): the generalized inertia forces
     try:
         q = np.linalg.solve(body.K, loads)
     except np.linalg.LinAlgError:
         q = np.linalg.lstsq(body.K, loads, rcond=None)[0]
-    u = Psi @ q
-    return float(np.abs(np.vstack([u[0::3], u[1::3]])).max())
+    return float(np.abs(body.modes.translations @ q).max())
 
 
 def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
@@ -346,13 +343,13 @@ def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
     exactly zero) gets the slope ``atol_length / L_body`` divided by its
     largest nodal rotation, so it stays in IDA's error test.
     """
-    Psi = body.modes.Psi
-    trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
-    rot = np.abs(Psi[2::3]).max(axis=0)
+    modes = body.modes
+    trans = np.abs(modes.translations).max(axis=0)
+    rot = np.abs(modes.rotations).max(axis=0, initial=0.0)
     moves = trans > 1e-12 * max(float(trans.max()), 1e-300)
-    out = np.empty(Psi.shape[1])
+    out = np.empty(modes.size)
     out[moves] = atol_length / trans[moves]
-    slope = atol_length / body.modes.beam.length
+    slope = atol_length / modes.length
     out[~moves] = slope / np.where(rot[~moves] > 0, rot[~moves], 1.0)
     return out
 
@@ -583,17 +580,14 @@ class _Watch:
     def __init__(self, system, t_out, bound, progress):
         L = system.layout
         flex = [b for b in system.model.bodies if b.n_elastic]
-        self.lengths = [b.modes.beam.length for b in flex]
+        self.lengths = [b.modes.length for b in flex]
         # an exact beam may deflect as far as its length allows: only a runaway state
         # (beyond EXACT_BOUND lengths, or not finite) stops it
         self.limits = [
             max(bound, EXACT_BOUND) if getattr(b, "beam_theory", "") == "exact" else bound
             for b in flex
         ]
-        blocks = [
-            b.modes.Psi[np.arange(b.modes.Psi.shape[0]) % 3 != 2] * (bound / lim)
-            for b, lim in zip(flex, self.limits)
-        ]
+        blocks = [b.modes.translations * (bound / lim) for b, lim in zip(flex, self.limits)]
         slices = [L.elastic_coordinates(b.name) for b in flex]
         self.rows = np.cumsum([0] + [B.shape[0] for B in blocks])  # body k: rows[k]:rows[k+1]
         self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
@@ -912,9 +906,7 @@ def _postprocess(system: System, formulation, t, Y) -> dict:
     bodies = {}
     for b, s in zip(system.model.bodies, system.sl):
         if hasattr(b, "modes"):  # flexible (possibly with zero modes in view)
-            bodies[b.name] = BodyInfo(
-                b.name, s, "flexible", b.modes.Psi, b.modes.beam.x, b.modes.labels
-            )
+            bodies[b.name] = BodyInfo.of_modes(b.name, s, b.modes)
         else:
             bodies[b.name] = BodyInfo(b.name, s, "rigid")
     return {
