@@ -209,6 +209,21 @@ def close(a, b, rtol):
     np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * max(np.abs(b).max(initial=0), 1e-300))
 
 
+def in_order(ms, labels):
+    """The set ``ms`` with its coordinates permuted to the order of ``labels``."""
+    from dataclasses import replace
+
+    idx = [ms.labels.index(lab) for lab in labels]
+    ix = np.ix_(idx, idx)
+    inv = ms.invariants
+    inv = replace(
+        inv, C=inv.C[:, idx], c_sq=inv.c_sq[idx], b0=inv.b0[idx], G=inv.G[ix], M_ff=inv.M_ff[ix]
+    )
+    return replace(
+        ms, Psi=ms.Psi[:, idx], labels=tuple(labels), K=ms.K[ix], M=ms.M[ix], invariants=inv
+    )
+
+
 def same_set(ms, ref, rtol, frequency_rtol=None, mode_rtol=None):
     """Two ModeSets are the same basis, reduced model and invariants.
 
@@ -277,7 +292,9 @@ def test_beam_adapter_nodal_and_craig_bampton(mass):
     beam = Beam(L, 6, SECTION, MATERIAL, mass=mass)
     ada = BeamAdapter(beam)
     ref = mode_set(beam, "Nodal", reference=["1x", "1y", "7y"], rotations="coordinates")
-    same_set(mode_set(ada, "Nodal", reference=["1x", "1y", "7y"]), ref, 1e-10)
+    nodal = mode_set(ada, "Nodal", reference=["1x", "1y", "7y"])
+    assert sorted(nodal.labels) == sorted(ref.labels)  # the same DOFs, banded order
+    same_set(in_order(nodal, ref.labels), ref, 1e-10)
     cant = ["1x", "1y", "1r"]
     ref = craig_bampton(beam, ["7x", "7y"], 2, reference=cant)
     same_set(craig_bampton(ada, ["7x", "7y"], 2, reference=cant), ref, 1e-10)

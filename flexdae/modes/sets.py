@@ -973,7 +973,9 @@ def mode_set(
         condense = is_beam and structure.mass == "lumped" and rotations == "condensed"
         if not condense:
             Psi = p.expand(np.eye(p.free.size))
-            labels = [p.name(d) for d in p.free]
+            order = np.arange(p.free.size) if is_beam else _banded_order(p)
+            Psi = Psi[:, order]
+            labels = [p.name(d) for d in p.free[order]]
             # unit columns are independent; a beam's consistent set is checked as
             # it always was, a large mesh's is not (m lstsq of up to m x m)
             check = is_beam and structure.mass == "consistent"
@@ -1169,6 +1171,17 @@ def _project(A, Psi) -> np.ndarray:
     if sp.issparse(A):
         return Psi.T @ np.asarray(A @ Psi)
     return Psi.T @ A @ Psi
+
+
+def _banded_order(p) -> np.ndarray:
+    """The free DOFs of a structure's "Nodal" set in reverse Cuthill-McKee order of the
+    graph of K and M: the body's matrices get a narrow band, which the DAE applies in
+    O(m x band) (``dae.equations.band``; a strip of 1287 DOFs: half-bandwidth 1285
+    in the structure's own order, 37 in this one). Beams keep their node order."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    graph = sp.csr_array(abs(sp.csr_array(p.K)) + abs(sp.csr_array(p.M)))
+    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=int)
 
 
 def _finish(
