@@ -26,7 +26,7 @@ point at the hole centre. RBE3 by default (``pin_coupling``): an interpolation
 element adds no stiffness, so the rim deforms as the plate does under the
 pin's load (spread over the rim) and the plate's frequencies are the holed
 plate's; RBE2 would make each rim a rigid ring (a press-fit pin), raising
-them (measured +1.1 % on the first frequency of the coarse mesh).
+them (measured +1.4 % on the first frequency of the coarse mesh: 1750 against 1726 Hz).
 
 Coordinate sets (``coords``):
 

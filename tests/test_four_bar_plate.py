@@ -24,6 +24,7 @@ from scipy.optimize import fsolve
 
 import flexdae as fd
 from cases import four_bar_plate as fb
+from flexdae.post.energy import energy_balance
 
 A_, B_, C_, D_ = fb.CRANK_LENGTH, 0.35, fb.ROCKER_LENGTH, fb.GROUND_LENGTH
 OMEGA = 3000 * 2 * np.pi / 60
@@ -205,3 +206,42 @@ def test_stiff_plate_pin_reactions_match_rigid_newton_euler(stiff):
 def test_bad_parameters_are_named(params, match):
     with pytest.raises(fd.FlexdaeError, match=match):
         fb.build(**params)
+
+
+@pytest.fixture(scope="module")
+def elastic():
+    kw = {"rtol": 1e-7, "dt_out": 1e-4}
+    return {
+        c: (fb.build(coords=c, **kw), fb.run(coords=c, **kw)) for c in ("CB16", "CB4", "2N1C(B.x)")
+    }
+
+
+@pytest.mark.parametrize(
+    ("coords", "deflection_tol", "reaction_tol"),
+    [("CB4", 3e-2, 3e-3), ("2N1C(B.x)", 1.2e-1, 2e-3)],
+)
+def test_elastic_sets_agree_with_a_large_craig_bampton_set(
+    elastic, coords, deflection_tol, reaction_tol
+):
+    """Steel plate, 3000 rpm, one revolution at rtol 1e-7, against CB16 (16 fixed-interface
+    modes + C(B.x)) on the same mesh: Nodal is out of reach over a revolution here (the
+    dense body layer: 294 s per ms of motion on this mesh). Largest difference over the
+    revolution relative to the reference's peak, measured: CB4 P_x 1.7e-2, P_y 1.6e-2,
+    A_x 9.5e-4, B_y 1.6e-3; 2N1C(B.x) P_x 8.2e-2, P_y 2.4e-2, A_x 4.3e-4, B_y 6.9e-4.
+    Energy balance (drive work against T + U) within 1e-4 of max(T + U) (measured
+    <= 3e-5) and position drift below 1e-9 m (measured ~1e-11)."""
+    ref = fb.probes(elastic["CB16"][1])
+    model, res = elastic[coords]
+    pr = fb.probes(res)
+    assert np.abs(ref["P_y_local"]).max() > 5e-5  # the plate deflects (0.11 mm at P)
+    for key, tol in (
+        ("P_x_local", deflection_tol),
+        ("P_y_local", deflection_tol),
+        ("A_x_local", reaction_tol),
+        ("B_y_local", reaction_tol),
+    ):
+        err = np.abs(pr[key] - ref[key]).max() / np.abs(ref[key]).max()
+        print(f"{coords} {key}: {err:.2e} of the peak")
+        assert err < tol, key
+    assert energy_balance(res, model)["max_error"] < 1e-4
+    assert res.drift["position"].max() < 1e-9
