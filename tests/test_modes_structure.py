@@ -602,3 +602,26 @@ def test_small_sparse_structure_takes_the_dense_path():
     ref = mode_set(Lattice(12, 12, sparse=False), "3N1C(C.y)1A(D.x)", reference=BOX)
     np.testing.assert_array_equal(ms.Psi, ref.Psi)
     same_set(ms, ref, 1e-12)
+
+
+def test_the_sparse_singularity_test_is_blind_to_the_dofs_scale():
+    """A well-conditioned SPD matrix with one DOF in other units (scaled by 1e8, as
+    an interpolation point's DOF sums many nodes') has an unscaled 1-norm
+    condition number above the 1e14 limit, but it is not singular: the sparse
+    path's test runs on the Jacobi-scaled matrix and accepts it (before the fix a
+    properly supported 94k-DOF strip with an RBE3 load point was refused at an
+    estimate of 3.0e14); a matrix with a true null vector is still refused."""
+    from flexdae.modes.sets import _factorise
+
+    n = 50
+    K = sp.diags([-np.ones(n - 1), 2.5 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()
+    D = sp.diags(np.r_[np.ones(n - 1), 1e8])
+    Kd = sp.csc_array(D @ K @ D)
+    assert np.linalg.cond(Kd.toarray(), 1) > 1e14
+    fail = lambda cond: ModeSetError(f"singular, cond {cond:.1e}")  # noqa: E731
+    lu = _factorise(Kd, fail)
+    np.testing.assert_allclose(Kd @ lu.solve(np.ones(n)), np.ones(n), rtol=1e-6)
+    main = np.r_[1.0, 2 * np.ones(n - 2), 1.0]  # a free chain: K @ ones = 0
+    free = sp.diags([-np.ones(n - 1), main, -np.ones(n - 1)], [-1, 0, 1])
+    with pytest.raises(ModeSetError, match="singular"):
+        _factorise(sp.csc_array(free), fail)

@@ -190,3 +190,18 @@ def test_a_stiff_rod_gets_the_paper_rods_relative_accuracy_with_deflection_toler
         print(f"rtol {rtol:.0e}: paper {paper:.2e}, stiff {stiff:.2e}, stiff 'length' {loose:.2e}")
         assert stiff < 3 * paper
         assert loose > 10 * paper
+
+
+def test_deflection_tolerance_stops_at_the_round_off_of_the_equations():
+    """A rod 1e8 times stiffer than steel at rtol 1e-10 would get elastic atols of
+    ~1e-19 m, far below what double precision resolves of terms ~ L (a plate 1e4
+    times stiffer than steel failed IDA's error test at t = 0 at atol 1e-17 m): the
+    atol of an elastic coordinate moving a node by 1 m per unit stays at
+    DEFLECTION_FLOOR x L."""
+    s = system(coords="1N1C", youngs_modulus=2e19)
+    q, v, _, _ = consistent_state(s, 0.0, *s.model.initial_coordinates())
+    f = s.layout.elastic_coordinates("rod")
+    aq = ida.tolerances(s, q, v, 1e-10, "ggl", "deflection")[f]
+    Psi = s.model.body("rod").modes.translations
+    floor = ida.DEFLECTION_FLOOR * sc.ROD_LENGTH
+    np.testing.assert_allclose(aq * np.abs(Psi).max(axis=0), floor, rtol=1e-12)

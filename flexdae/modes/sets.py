@@ -513,28 +513,43 @@ def _factorise(K, fail):
     """SuperLU factors of the sparse symmetric K, shape (n, n).
 
     Raises ``fail(cond)`` if K is singular: SuperLU finds an exactly zero
-    pivot, or the estimated 1-norm condition number ||K||_1 ||K^-1||_1
-    (Hager-Higham, ``onenormest``, a few solves) is above 1e14 or not finite,
-    the test the dense path applies with ``np.linalg.cond``.
+    pivot, a diagonal entry is not positive, or the estimated 1-norm condition
+    number of the Jacobi-scaled S K S, S = diag(K)^-1/2 (Hager-Higham,
+    ``onenormest``, a few solves), is above 1e14 or not finite. The scaling
+    makes the test blind to the DOFs' units and sizes: an interpolation point's
+    DOF, whose column of T sums its nodes' (weights up to 2 n_y + 1), made the
+    unscaled estimate of a well supported 94k-DOF strip 3.0e14, which the
+    scaled test accepts ("2N": 851.7 and 3401 rad/s; tests/test_modes_structure.py).
     """
     try:
         lu = spla.splu(sp.csc_array(K), permc_spec="MMD_AT_PLUS_A")
     except RuntimeError:  # "Factor is exactly singular"
         raise fail(np.inf) from None
     n = K.shape[0]
+    d = np.asarray(K.diagonal(), dtype=float)
+    if not np.all(d > 0):
+        raise fail(np.inf)
+    s = 1.0 / np.sqrt(d)
+    Ks = sp.csc_array(sp.diags(s) @ K @ sp.diags(s))
     if n <= 4:  # onenormest needs more columns than its block size; tiny: be exact
-        cond = np.linalg.cond(K.toarray(), 1)
+        cond = np.linalg.cond(Ks.toarray(), 1)
     else:
+
+        def solve(v, trans="N"):  # (S K S)^-1 v = S^-1 K^-1 S^-1 v
+            w = v / (s[:, None] if v.ndim == 2 else s)
+            x = lu.solve(w, trans=trans)
+            return x / (s[:, None] if x.ndim == 2 else s)
+
         inv = spla.LinearOperator(
             (n, n),
-            matvec=lu.solve,
-            rmatvec=lambda v: lu.solve(v, trans="T"),
-            matmat=lu.solve,
-            rmatmat=lambda X: lu.solve(X, trans="T"),
+            matvec=solve,
+            rmatvec=lambda v: solve(v, "T"),
+            matmat=solve,
+            rmatmat=lambda X: solve(X, "T"),
             dtype=float,
         )
         with np.errstate(all="ignore"):
-            cond = spla.onenormest(inv) * spla.norm(K, 1)
+            cond = spla.onenormest(inv) * spla.norm(Ks, 1)
     if not np.isfinite(cond) or cond > _COND_MAX:
         raise fail(cond)
     return lu

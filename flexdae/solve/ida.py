@@ -149,6 +149,7 @@ LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
 ELASTIC_ATOLS = ("length", "deflection")
+DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
 
 
 def check_option_names(args: tuple, options: dict) -> None:
@@ -275,7 +276,10 @@ def tolerances(
         ``"deflection"`` min(1e-2 L, 0.1 d_b), d_b the body's static deflection under
         a uniform acceleration L w_ref^2 (``expected_deflection``), so a stiff body's
         deformation is error-tested to the same fraction of itself as a flexible one's
-        (the paper's rod: 0.1 d_b = 3.2 mm > 1e-2 L = 3.05 mm, unchanged).
+        (the paper's rod: 0.1 d_b = 3.2 mm > 1e-2 L = 3.05 mm, unchanged), with the
+        atol kept above ``DEFLECTION_FLOOR`` L, the round-off of the equations
+        (without it a plate 1e4 times stiffer than steel at rtol 1e-8, atol 1e-17 m,
+        failed IDA's error test at t = 0).
 
     Returns
     -------
@@ -295,6 +299,9 @@ def tolerances(
             scale = 1e-2 * Lref
             if elastic_atol == "deflection":
                 scale = min(scale, 0.1 * expected_deflection(b, accel))
+                # not below what double precision resolves of the body's motion: the
+                # elastic coordinates come out of equations whose terms are ~ L
+                scale = max(scale, DEFLECTION_FLOOR * Lref / rtol)
             aq[L.elastic_coordinates(b.name)] = _elastic_tolerances(b, rtol * scale)
     n = L.size(formulation)
     atol = np.full(n, EXCLUDED)
