@@ -16,10 +16,11 @@ from scratch in this one process, medians [s]:
 - CB: ``craig_bampton(model, ["A.r", "B.x", "B.r"], 4)``;
 - RBE3 load: the same 1N1C set with the load point an RBE3 across x = L/4,
   ``"1N1C(load.y)"``, including its CoupledModel and T^T K T. Its master-DOF
-  elimination gives load.y a diagonal stiffness ~ (2 ny + 1)^2 times a node's, and
-  from 94k DOFs the sparse path's singularity test (1-norm condition estimate
-  > 1e14) refuses it; the line of each mesh says whether it was refused (the time is
-  then up to the refusal).
+  elimination gives load.y a diagonal stiffness ~ (2 ny + 1)^2 times a node's; the
+  unscaled 1-norm condition estimate of the sparse path's singularity test then
+  passed 1e14 from 94k DOFs and refused it, until the test was made on the
+  Jacobi-scaled K (8595f59); the line of each mesh says whether it was refused (the
+  time is then up to the refusal).
 
 Then the time per DOF [us] and, per stage, the growth exponent
 log(t_i / t_i-1) / log(n_i / n_i-1) between consecutive meshes (1: linear).

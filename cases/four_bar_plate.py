@@ -33,7 +33,10 @@ Coordinate sets (``coords``):
 - ``"Nodal"``: every DOF of the mesh (coarse mesh: 1417 coordinates; the
   ``"nodal"`` mesh, 364 nodes: 727). The body layer is dense (m x m), so
   Nodal is slow here: measured 294 s for 1 ms of motion on the coarse mesh
-  (rtol 1e-5, BDF order 2), 42 s per ms on the ``"nodal"`` mesh; use short
+  (rtol 1e-5, BDF order 2), 42 s per ms on the ``"nodal"`` mesh, before the
+  structure's Nodal DOFs were put in banded order (``flexdae.modes.sets``);
+  after it, 3.6 ms per step on the ``"nodal"`` mesh (half-bandwidth 193; 2934
+  steps and 10.6 s for the first 0.2 ms); use short
   ``t_end`` with it (and ``max_order=2``: its stiffest modes otherwise set
   the step);
 - ``"kN"``: k normal modes (free B.x, pinned-pinned as the reference holds);
