@@ -289,18 +289,7 @@ def probes(results: fd.Results) -> dict:
 def run(progress=None, **params) -> fd.Results:
     """Build and simulate with the solver parameters taken from ``params``."""
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
-    model = build(**p)
-    return fd.simulate(
-        model,
-        p["t_end"],
-        formulation=p["formulation"],
-        rtol=p["rtol"],
-        max_order=p["max_order"],
-        elastic_atol=p["elastic_atol"],
-        dt_out=p["dt_out"],
-        initial=p["initial"],
-        progress=progress,
-    )
+    return fd.simulate(build(**p), p["t_end"], progress=progress, **fd.scene.solver_options(p))
 
 
 # -- what the studies need -------------------------------------------------------

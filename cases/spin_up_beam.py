@@ -423,16 +423,7 @@ def run(progress=None, **params) -> fd.Results:
     model = build(**p)
     theory = {b.name: b.beam_theory for b in model.bodies if isinstance(b, fd.FlexibleBody)}
     try:
-        res = fd.simulate(
-            model,
-            p["t_end"],
-            formulation=p["formulation"],
-            rtol=p["rtol"],
-            max_order=p["max_order"],
-            dt_out=p["dt_out"],
-            divergence_bound=p["divergence_bound"],
-            progress=progress,
-        )
+        res = fd.simulate(model, p["t_end"], progress=progress, **fd.scene.solver_options(p))
     except fd.SolverError as err:
         if err.results is not None:
             err.results = err.results.with_beam_theories(theory)

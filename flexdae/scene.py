@@ -98,3 +98,22 @@ def resolve(params: dict, given: dict, case: str) -> dict:
             raise InputError(f"{case}: unknown parameter {k!r}.{hint}\n{describe_table(case)}")
         out[k] = params[k].parse(k, v, case)
     return out
+
+
+# the case parameters that are options of ``flexdae.simulate`` of the same name
+SOLVER_PARAMETERS = (
+    "formulation",
+    "rtol",
+    "max_order",
+    "elastic_atol",
+    "dt_out",
+    "initial",
+    "divergence_bound",
+)
+
+
+def solver_options(p: dict) -> dict:
+    """The ``simulate`` options among a case's resolved parameters ``p`` (those of
+    ``SOLVER_PARAMETERS`` the case declares), so a case's ``run`` is
+    ``simulate(build(**p), p["t_end"], **solver_options(p))``."""
+    return {k: p[k] for k in SOLVER_PARAMETERS if k in p}

@@ -259,3 +259,35 @@ def test_drive_angle_label_follows_the_crank():
         assert name == "crank"
         expected = np.degrees(omega * t) % 360.0
         assert abs((deg - expected + 180) % 360 - 180) < 1e-6
+
+
+def test_a_mesh_body_is_drawn_as_its_deformed_cells(rendering, tmp_path):
+    """The slider-crank with a strip rod (``rod_mesh``): its frame shows the strip's
+    cells coloured by von Mises stress (a gradient of many colours, not one:
+    measured 93 colour classes), and magnifying the deformation 20 times spreads
+    the bent rod over more rows."""
+    from viz.animate import render_frame
+
+    path = tmp_path / "strip.vtu"
+    fd.write_mesh(fd.strip_mesh(sc.ROD_LENGTH, 5.4994e-3, 16, 2, order=2), path)
+    res = sc.run(rod_mesh=str(path), t_end=0.005, dt_out=1e-4)
+    beams = beams_from_model(sc.build(rod_mesh=str(path)))
+    bar_left = int(0.86 * W)
+    rows = {}
+    for k in (1.0, 20.0):
+        img = render_frame(
+            res,
+            len(res.t) - 1,
+            field="von_mises",
+            magnify=k,
+            window_size=(W, H),
+            beams=beams,
+            geometry=GEOMETRY,
+        )
+        rod = _coloured(img)[:, : bar_left - 5]
+        r, _ = np.nonzero(rod)
+        assert len(r) > 300  # the strip is drawn (measured 730 pixels at x1)
+        colours = img[:, : bar_left - 5][rod]
+        assert len(np.unique(colours // 8, axis=0)) > 10  # coloured by its stress field
+        rows[k] = r.max() - r.min()
+    assert rows[20.0] > rows[1.0] + 50  # measured 254 against 139 rows

@@ -516,57 +516,36 @@ class _Scene:
             pl.set_background(BACKGROUND)
             first = self.drawn[c][0]
             meshes = {}
+            kw = {"color": (0.2, 0.4, 0.8)}  # how flexible bodies are coloured
+            if field is not None:
+                kw = {
+                    "scalars": "value",
+                    "clim": clim,
+                    "cmap": cmap,
+                    "show_scalar_bar": c == n - 1,
+                    "scalar_bar_args": {
+                        "title": bar_title,
+                        "vertical": True,
+                        "position_x": self.bar_x,
+                        "position_y": 0.12,
+                        "width": 0.06 * n,
+                        "height": 0.66,
+                        "fmt": "%.3g",
+                        "color": "black",
+                        "title_font_size": fs,
+                        "label_font_size": fs,
+                        "n_labels": 5,
+                    },
+                }
             for name, d in first.items():
                 if d.kind == "mesh":
                     surf = self._surface(d)
-                    kw = {"color": (0.2, 0.4, 0.8)}
-                    if field is not None:
-                        kw = {
-                            "scalars": "value",
-                            "clim": clim,
-                            "cmap": cmap,
-                            "show_scalar_bar": c == n - 1,
-                            "scalar_bar_args": {
-                                "title": bar_title,
-                                "vertical": True,
-                                "position_x": self.bar_x,
-                                "position_y": 0.12,
-                                "width": 0.06 * n,
-                                "height": 0.66,
-                                "fmt": "%.3g",
-                                "color": "black",
-                                "title_font_size": fs,
-                                "label_font_size": fs,
-                                "n_labels": 5,
-                            },
-                        }
                     pl.add_mesh(surf, show_edges=True, edge_color=(0.3, 0.3, 0.3), **kw)
                     meshes[name] = {"surface": surf}
                 elif d.kind == "flexible":
                     ref = pv.PolyData(d.reference.copy(), lines=np.array([2, 0, 1]))
                     pl.add_mesh(ref, color=REFERENCE_COLOR, line_width=2)
                     tube = self._tube(d)
-                    kw = {"color": (0.2, 0.4, 0.8)}
-                    if field is not None:
-                        kw = {
-                            "scalars": "value",
-                            "clim": clim,
-                            "cmap": cmap,
-                            "show_scalar_bar": c == n - 1,
-                            "scalar_bar_args": {
-                                "title": bar_title,
-                                "vertical": True,
-                                "position_x": self.bar_x,
-                                "position_y": 0.12,
-                                "width": 0.06 * n,
-                                "height": 0.66,
-                                "fmt": "%.3g",
-                                "color": "black",
-                                "title_font_size": fs,
-                                "label_font_size": fs,
-                                "n_labels": 5,
-                            },
-                        }
                     pl.add_mesh(tube, smooth_shading=True, **kw)
                     meshes[name] = {"tube": tube, "ref": ref}
                 else:
