@@ -169,15 +169,14 @@ def _mesh_rod(p: dict):
     del across["mid"]  # the probe: the mean of the nodes there (probes), not a coupling
     couplings = [fd.Coupling(name, nodes) for name, nodes in across.items()]
 
-    def structure(density):
+    def plane(density):
         material = fd.Material(p["youngs_modulus"], density, poissons_ratio=p["rod_poisson"])
-        fe = fd.PlaneElastic(mesh, material, thickness, mass=p["mass"])
-        return fd.CoupledModel(fe, couplings)
+        return fd.PlaneElastic(mesh, material, thickness, mass=p["mass"])
 
-    rho = ROD_MASS / (structure(1.0).fe.area * thickness)
+    rho = ROD_MASS / (plane(1.0).area * thickness)  # the rod's mass
     dof = {"load": "load.y"}
     modes = fd.mode_set(
-        structure(rho),
+        fd.CoupledModel(plane(rho), couplings),
         p["coords"],
         reference=["A.x", "A.y", "B.y"],
         attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],

@@ -800,6 +800,14 @@ class PlaneElastic:
         return self._M.copy()
 
     # -- post-processing -----------------------------------------------------
+    @cached_property
+    def _nodal_basis(self):
+        """The vector basis evaluated at each cell's own nodes (``stress``), built once:
+        exporting a run calls ``stress`` at every output time."""
+        smesh, elem = self._skmesh
+        X = np.asarray(elem.elem.doflocs, dtype=float).T  # reference nodes, local order
+        return _skfem().Basis(smesh, elem, quadrature=(X, np.ones(X.shape[1])))
+
     def stress(self, u) -> tuple[np.ndarray, np.ndarray]:
         """Nodal stresses of a displacement field.
 
@@ -825,11 +833,7 @@ class PlaneElastic:
                 f"PlaneElastic.stress on mesh {self.mesh.name!r}: u must be a finite "
                 f"vector of {self.ndof} interleaved displacements, got shape {u.shape}"
             )
-        skfem = _skfem()
-        smesh, elem = self._skmesh
-        X = np.asarray(elem.elem.doflocs, dtype=float).T  # reference nodes, local order
-        nb = skfem.Basis(smesh, elem, quadrature=(X, np.ones(X.shape[1])))
-        grad = nb.interpolate(self._to_skfem_vector(u)).grad  # (2, 2, n_cells, n_local)
+        grad = self._nodal_basis.interpolate(self._to_skfem_vector(u)).grad  # (2, 2, cells, n)
         exx, eyy = grad[0, 0], grad[1, 1]
         exy = 0.5 * (grad[0, 1] + grad[1, 0])
         lam, mu = self.lame

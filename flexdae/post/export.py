@@ -315,11 +315,8 @@ class _Exporter:
         R, Rd = r.q[:, sl][:, :2], r.v[:, sl][:, :2]
         u = r.nodal_displacements(name)  # (T, ndof)
         ud = r.v[:, sl][:, 3:] @ b.Psi.T
-        k = b.node_dofs  # 3 for a beam (x, y, rotation), 2 for a mesh body
-        d = np.stack([u[:, 0::k], u[:, 1::k]], axis=-1)  # (T, n, 2)
-        dd = np.stack([ud[:, 0::k], ud[:, 1::k]], axis=-1)
-        y0 = np.zeros_like(b.x0) if b.y0 is None else b.y0
-        s0 = np.column_stack([b.x0, y0])
+        d, dd = b.translations(u), b.translations(ud)  # (T, n, 2)
+        s0 = b.reference_positions
         s = d + s0[None]
         A = np.moveaxis(np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]]), -1, 0)
         As = np.einsum("tij,tnj->tni", A, s)
@@ -333,7 +330,7 @@ class _Exporter:
             "reference_position": R[:, None, :] + np.einsum("tij,nj->tni", A, s0),
             "velocity": Rd[:, None, :] + Bs + np.einsum("tij,tnj->tni", A, dd),
         }
-        if k == 3:
+        if b.node_dofs == 3:
             data["rotation"] = u[:, 2::3]
         fe = self.beams.get(name)
         if isinstance(fe, PlaneElastic):  # nodal stresses of the plane body, body frame

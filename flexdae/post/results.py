@@ -157,6 +157,17 @@ class BodyInfo:
         object.__setattr__(self, "cells", _frozen(self.cells))
         object.__setattr__(self, "labels", tuple(self.labels))
 
+    def translations(self, u: np.ndarray) -> np.ndarray:
+        """Node translations (..., n_nodes, 2) of nodal DOF vectors u (..., ndof)."""
+        k = self.node_dofs
+        return np.stack([u[..., 0::k], u[..., 1::k]], axis=-1)
+
+    @property
+    def reference_positions(self) -> np.ndarray:
+        """Undeformed node positions in the body frame, shape (n_nodes, 2) [m]."""
+        y0 = np.zeros_like(self.x0) if self.y0 is None else self.y0
+        return np.column_stack([self.x0, y0])
+
     @classmethod
     def of_modes(cls, name: str, sl: slice, modes) -> BodyInfo:
         """The record of a flexible body with mode set ``modes`` (a beam's or a mesh's)."""
@@ -346,18 +357,13 @@ class Results:
 
     def deformation(self, body: str) -> np.ndarray:
         """Node translations in the body frame, shape (T, n_nodes, 2) [m]."""
-        u = self.nodal_displacements(body)
-        k = self._body(body).node_dofs
-        return np.stack([u[:, 0::k], u[:, 1::k]], axis=-1)
+        return self._body(body).translations(self.nodal_displacements(body))
 
     def node_positions(self, body: str) -> np.ndarray:
         """Global node positions, shape (T, n_nodes, 2) [m]."""
         b = self._body(body)
         c = self.coordinates(body)
-        s = self.deformation(body)
-        s[..., 0] += b.x0[None, :]
-        if b.y0 is not None:
-            s[..., 1] += b.y0[None, :]
+        s = self.deformation(body) + b.reference_positions[None]
         ct, st = np.cos(c["theta"])[:, None], np.sin(c["theta"])[:, None]
         X = c["x"][:, None] + ct * s[..., 0] - st * s[..., 1]
         Y = c["y"][:, None] + st * s[..., 0] + ct * s[..., 1]
