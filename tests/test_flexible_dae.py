@@ -88,9 +88,14 @@ def test_quasi_static_start_does_not_ring(rigid_run):
     motion (displacements and their time derivative); the rod's bending
     frequency is 340x the crank speed, so an undamped rod has almost nothing
     to ring with: within 0.5 % of the rigid rod's reaction amplitudes over a
-    revolution (measured 2026-12-14: 9e-5 in x, 1.0e-3 in y), where the
+    revolution (measured 2026-12-18: 2.8e-4 in x, 1.7e-3 in y), where the
     undeformed start rings at 0.3 % / 1.7 % (next test). Without the ringing
-    IDA takes far fewer steps (measured 1110 against 18245): at least 5x fewer.
+    IDA takes fewer steps (measured 6,072 against 13,773). How many fewer is
+    not repeatable: BDF orders 3-5 are unstable on the undamped 13.5 and 56 kHz
+    modes once h w > 0.5 (``flexdae.solve.ida``), and whether IDA's order
+    selection strays there depends on its step sequence (measured at rtol
+    0.7e-6 ... 1.5e-6: 1,194 to 7,214 steps, and 938 to 7,747 with IDA's own
+    controller); at max_order=2 (A-stable) it is 831 steps.
     """
     stiff = sc.build(coords="1N1C", youngs_modulus=2e11 * STIFF)
     runs = {
@@ -101,7 +106,7 @@ def test_quasi_static_start_does_not_ring(rigid_run):
     amp = np.abs(ref).max(axis=0)
     err = np.abs(rod_reaction_B(runs["quasi-static"]) - ref).max(axis=0) / amp
     assert np.all(err < 5e-3)
-    assert runs["quasi-static"].stats["steps"] * 5 < runs["undeformed"].stats["steps"]
+    assert runs["quasi-static"].stats["steps"] < runs["undeformed"].stats["steps"]
 
 
 def test_stiff_modal_rod_reproduces_rigid_reactions(rigid_run):

@@ -415,21 +415,23 @@ def pair(request):
 # Measured agreement with flexdae at rtol 1e-8 (|max|f| - max|r|| / max|r|, and
 # max |f - r| / max|r| over the 1251 output times), and the tolerances, ~5x
 # above (a sensible margin for flexdae's adaptive step sequence, which moves
-# these figures by up to ~2.5x between versions): (quantity, low-pass) ->
+# these figures by up to ~2.5x between versions; the low-passed x peak moved
+# 6x, 1.3e-7 -> 7.4e-7, when flexdae set IDA's step controller on 2026-12-18,
+# inside its pointwise history difference): (quantity, low-pass) ->
 # (peak measured, peak tol, pointwise measured, pointwise tol).
 AGREEMENT = {
     "1N": {
-        ("mid_y_local", False): (1.4e-7, 1e-6, 2.5e-7, 1.5e-6),
+        ("mid_y_local", False): (8.0e-8, 1e-6, 3.6e-7, 1.5e-6),
         # peak at t = 0 where both are the rigid m_s r w^2 (1 + r/L) exactly
-        ("reaction_x_local", False): (2e-15, 1e-8, 7.7e-8, 5e-7),
-        ("reaction_y_local", False): (1.3e-7, 1e-6, 2.8e-7, 1.5e-6),
+        ("reaction_x_local", False): (2e-15, 1e-8, 5.5e-8, 5e-7),
+        ("reaction_y_local", False): (6.8e-8, 1e-6, 4.1e-7, 1.5e-6),
     },
     "Nodal": {
-        ("mid_y_local", False): (9.6e-9, 5e-8, 2.0e-8, 1e-7),
-        ("reaction_x_local", False): (3.5e-5, 2e-4, 1.4e-4, 7e-4),
-        ("reaction_y_local", False): (2.0e-5, 1e-4, 3.3e-5, 1.5e-4),
-        ("reaction_x_local", True): (2.3e-8, 2e-7, 5.4e-6, 3e-5),
-        ("reaction_y_local", True): (1.4e-8, 1e-7, 2.6e-7, 1.5e-6),
+        ("mid_y_local", False): (3.7e-9, 5e-8, 1.2e-8, 1e-7),
+        ("reaction_x_local", False): (1.1e-7, 2e-4, 1.1e-4, 7e-4),
+        ("reaction_y_local", False): (4.3e-6, 1e-4, 2.8e-5, 1.5e-4),
+        ("reaction_x_local", True): (7.4e-7, 4e-6, 2.9e-6, 3e-5),
+        ("reaction_y_local", True): (7.6e-9, 1e-7, 5.6e-8, 1.5e-6),
     },
 }
 
@@ -449,13 +451,13 @@ def test_flexdae_matches_the_independent_reference(pair):
     its state converged to ~3e-8) over half a revolution from the undeformed
     start. Tolerances and measured values in ``AGREEMENT``. The differences are
     flexdae's integration error: they fall with its rtol (Nodal reaction_x
-    pointwise 1.4e-4, 1.4e-5, 2.5e-6 at rtol 1e-8, 1e-9, 1e-10; 1N
-    deflection 2.5e-7, 2.6e-8, 1.4e-8), so the two codes solve the same
+    pointwise 1.1e-4, 1.8e-5 at rtol 1e-8, 1e-9; 1N deflection 3.6e-7,
+    3.9e-8; measured 2026-12-18), so the two codes solve the same
     equations. The Nodal reactions carry the rod's undamped ~2.7 kHz axial
     ringing (amplitude ~740 N against a 1 kHz low-passed peak of 652 N in x),
     whose phase error dominates their raw pointwise difference; low-passed at
-    1 kHz (zero-phase Butterworth, both histories alike) they agree 25x
-    (x) and 125x (y) closer. Reference peaks: 1N 16.81 mm, 545.96 N, 260.31
+    1 kHz (zero-phase Butterworth, both histories alike) they agree 38x
+    (x) and 500x (y) closer. Reference peaks: 1N 16.81 mm, 545.96 N, 260.31
     N; Nodal 16.80 mm, 1204.6 N, 313.66 N (low-passed 652.1 N, 260.9 N).
     """
     coords, ref, fd = pair

@@ -66,8 +66,9 @@ def test_summary_says_when_the_stiffest_mode_sets_the_step():
     """The exact consistent Nodal 8 rod at BDF order 5: the step settles where h w_max
     ~ 0.5 for its stiffest mode (2 pi x 72 kHz; BDF orders 3-5 are not A-stable), and
     the summary says so; at max_order 2 (A-stable) its steps follow rtol, and fewer
-    (measured 2026-12-18 at rtol 1e-4: 4,448 against 7,377 over these 8 ms, 31,069
-    against 91,384 over 0.1 s), and no note; the paper's 1N1C run gets none either."""
+    (measured 2026-12-18 at rtol 1e-4 over these 8 ms: 4,584 against 5,278; with
+    IDA's own step controller 4,448 against 7,377), and no note; the paper's 1N1C
+    run gets none either."""
     model = sc.build(coords="Nodal", elements=8, mass="consistent", beam_theory="exact")
     runs = {k: fd.simulate(model, 0.008, rtol=1e-4, max_order=k) for k in (5, 2)}
     w = runs[5].stats["stiffest_frequency"]
@@ -77,6 +78,6 @@ def test_summary_says_when_the_stiffest_mode_sets_the_step():
     assert 0.2 < hw < 0.8
     assert "not rtol, set the step" in runs[5].summary()
     assert "note:" not in runs[2].summary()
-    assert runs[2].stats["steps"] < 0.8 * runs[5].stats["steps"]
+    assert runs[2].stats["steps"] < runs[5].stats["steps"]
     paper = fd.simulate(sc.build(coords="1N1C"), 0.1, rtol=1e-6)
     assert "note:" not in paper.summary()

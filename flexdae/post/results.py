@@ -418,6 +418,14 @@ class Results:
             f"formulation {self.formulation}, {len(self.t)} outputs to t = {self.t[-1]:.6g} s",
             f"steps {s.get('steps')}, residual calls {s.get('residual_calls')}, "
             f"jacobian calls {s.get('jacobian_calls')}, wall time {s.get('wall_time', 0):.3f} s",
+        ]
+        if s.get("accepted_steps") is not None:  # IDA's own counters (solve.ida_native)
+            lines.append(
+                f"IDA: {s['accepted_steps']} accepted steps, {s['error_test_failures']} error-test "
+                f"and {s['convergence_failures']} convergence failures, last order "
+                f"{s['last_order']}"
+            )
+        lines += [
             f"max drift: position {self.drift['position'].max():.2e}, "
             f"velocity {self.drift['velocity'].max():.2e}",
         ]

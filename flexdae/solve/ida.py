@@ -36,25 +36,27 @@ what ``"auto"`` takes when numba is installed) or run as plain Python loops
 (``"python"``); both are tested equal to an independent body-by-body oracle
 (tests/oracle.py) to 1e-12.
 
-Other IDA options keep SUNDIALS' defaults: max_order 5, first step chosen by
-IDA. BDF orders 3-5 are not A-stable: an undamped vibration of frequency w
-stays stable only while h w is below about 0.5, so with order 5 the stiffest
-elastic mode sets the step, whatever rtol (the slider-crank at 2400 rpm, 0.1 s,
-GGL: h w_max = 0.35-0.5 for 1N1C, 2N1C3F, Nodal 4 and Nodal 8; the exact
-consistent Nodal 8 rod, w_max = 2 pi 72 kHz, took 89,908 / 91,384 / 96,604 steps
-at rtol 1e-3 / 1e-4 / 1e-6). Order 2 (``max_order=2``) is A-stable: it damps the
-unresolved modes and its steps follow rtol (7,729 / 31,069 / 412,719). Which
-wins depends on rtol (measured 2026-12-18, same run, max error of the mid-span
-deflection against the exact Nodal 32 rod at rtol 1e-7, or for the linear
-sets against their own run at rtol 1e-9): exact Nodal 8 consistent, order 2 at rtol 1e-4:
-0.23 % in 1.9 s against order 5's 0.20 % in 4.7 s; but at rtol 1e-6 order 2
-took 19.9 s against 5.1 s; the modal sets (1N1C, 1N1C1F, 2N1C3F) and the
-paper's linear lumped Nodal 4 rod were as fast or faster with order 5 at
-every rtol from 1e-3 to 1e-6 for the same error (1N1C at rtol 1e-4: order 2
-4.4 % off, order 5 0.08 %). Hence the default stays 5, and nodal rods at
-loose tolerances take ``max_order=2`` (README, "Geometrically exact beams").
-The older measurement on the 4-element linear Nodal rod at rtol 1e-6 (orders 3
-and 2: 5.2x and 0.7x the steps of order 5, 6x and 2.3x its wall time) agrees.
+Other IDA options keep SUNDIALS' defaults (max_order 5, first step chosen by
+IDA) except the step controller (below). BDF orders 3-5 are not A-stable: an
+undamped vibration of frequency w stays stable only while h w is below about
+0.5, so with order 5 the stiffest elastic mode sets the step, whatever rtol
+(the slider-crank at 2400 rpm, 0.1 s, GGL: h w_max = 0.35-0.5 for 1N1C, 2N1C3F,
+Nodal 4 and Nodal 8; the exact consistent Nodal 8 rod, w_max = 2 pi 72 kHz,
+took 89,908 / 91,384 / 96,604 steps at rtol 1e-3 / 1e-4 / 1e-6; the figures of
+this paragraph were measured with IDA's own step controller). Order 2
+(``max_order=2``) is A-stable: it damps the unresolved modes and its steps
+follow rtol (7,729 / 31,069 / 412,719). Which wins depends on rtol (measured
+2026-12-18, same run, max error of the mid-span deflection against the exact
+Nodal 32 rod at rtol 1e-7, or for the linear sets against their own run at rtol
+1e-9): exact Nodal 8 consistent, order 2 at rtol 1e-4: 0.23 % in 1.9 s against
+order 5's 0.20 % in 4.7 s; but at rtol 1e-6 order 2 took 19.9 s against 5.1 s;
+the modal sets (1N1C, 1N1C1F, 2N1C3F) and the paper's linear lumped Nodal 4 rod
+were as fast or faster with order 5 at every rtol from 1e-3 to 1e-6 for the
+same error (1N1C at rtol 1e-4: order 2 4.4 % off, order 5 0.08 %). Hence the
+default stays 5, and nodal rods at loose tolerances take ``max_order=2``
+(README, "Geometrically exact beams"). The older measurement on the 4-element
+linear Nodal rod at rtol 1e-6 (orders 3 and 2: 5.2x and 0.7x the steps of order
+5, 6x and 2.3x its wall time) agrees.
 Steps are counted as step attempts, from the times of residual calls
 (``stats["steps"]``).
 
@@ -72,31 +74,57 @@ velocities, linear in the other velocities, leave the error test.
 
 That elastic scale is the same for every body, so a body much stiffer than the
 paper's rod is barely error-tested: at E x 1e4 (1N1C, half a revolution,
-against rtol 1e-9) its mid-span history was 1.8e-2 / 1.1e-2 of its peak off at
-rtol 1e-4 / 1e-5, against the paper's rod's 5.7e-4 / 2.6e-5. Option
+against rtol 1e-9) its mid-span history was 1.5e-2 / 1.0e-2 of its peak off at
+rtol 1e-4 / 1e-5, against the paper's rod's 1.0e-4 / 7.1e-6. Option
 ``elastic_atol="deflection"`` scales each body's elastic atol to its own
-expected deflection (``tolerances``, ``expected_deflection``): 9.6e-5 / 3.9e-5,
-the paper's accuracy, for 12,075 / 20,806 steps instead of 61 / 310 (measured
-2026-12-18). It is not the default because of the trap below.
+expected deflection (``tolerances``, ``expected_deflection``): 1.1e-4 / 3.6e-5,
+the paper's accuracy (tests/test_tolerances.py). It is not the default: a
+stiff body started quasi-static with it still sticks at low order (below).
 
-The quasi-static start's trap (GGL; the paper's 1N1C rod at rtol <= 1e-8, or
-a stiff rod with ``"deflection"`` at any rtol): IDA stays at BDF order 1 with a
-step of ~0.5 us for milliseconds (the paper's rod at rtol 1e-8: 5,482 steps and
-5,020 Jacobians in 0.025 s, against 972 and 36 from the undeformed start; the
-stiff rod at rtol 1e-4: 119,803 steps against 21,675). Measured, from the
-residual calls: every accepted step h is followed by an attempt at 2 h that
-fails the error test, and IDA never raises the order because the step changes
-at every step. At h the weighted predictor-corrector difference is 0.18, led by
-rod.x and v rod.y; at 2 h it is 3.3, led by the elastic velocities (v RC(2y)
-13.5, v N1 6.8): 35x where an order-1 error would grow 4x. The derivatives of
-q that IDA carries are then the backward-Euler difference quotients, h a / 2 =
-1e-3 m/s off v, and mu = 6.5e-3 takes the difference. It depends on the
-start, not on the order or the Jacobian: max_order 1..5, a difference-quotient
-Jacobian, lambda' in yp0 all keep it; first_step 1e-7 escaped it (641 steps),
-1e-6 and 1e-5 did not; starting with only the quasi-static displacements or
-only the quasi-static velocities escaped it too. Not understood further; with
-scikit-sundae exposing neither IDASetEtaMax nor the order, flexdae cannot
-steer IDA out of it. Use ``initial="undeformed"`` with the stiff tolerances.
+Step controller. IDA grows its step only by doubling it, and renews the
+Jacobian when cj = alpha / h has changed by 25 %. flexdae lets the step grow
+by at most 1.5x per step (``STEP_GROWTH``, IDASetEtaMax) and renews the
+Jacobian at a 1 % change of cj (``JACOBIAN_REFRESH``, IDASetDeltaCjLSetup),
+through ``ida_native`` (scikit-sundae 1.2 wraps neither; when ``ida_native``
+cannot prove IDA's memory, IDA keeps its own controller and a warning says
+so). ``Results.stats`` gets IDA's own counters from there: accepted steps,
+error-test and convergence failures, Jacobian evaluations, last order.
+
+Why: the multipliers of a BDF step lag, and the lag depends on the step. On
+the GGL system backward Euler gives multipliers lam_IDA ~ lam(t - h/2), off
+the index-1 multipliers of the same state by about -(h/2) dlam/dt, and
+M^-1 Phi_q^T turns that into an acceleration of every coordinate the joints
+act on. The paper's 1N1C rod started quasi-static at rtol 1e-8 (measured at
+t = 6.7 us, h = 0.45 us, order 1): yp(v) - a_index1 equals
+M^-1 Phi_q^T (lam_IDA - lam_index1) to the printed digits, -0.99 m/s^2 on
+RC(2y), whose true acceleration is 5e-4 m/s^2. The jump of that spurious
+acceleration when the step changes is what IDA's error estimate (an
+extrapolation of past steps) cannot foresee: weighted error 0.14 at h, and
+2.43 when IDA tried 2 h (led by the elastic velocities: RC(2y) -13.5, N1
+-6.8), where a smooth order-1 error grows 4x. With IDA's own controller this
+became a cycle, accept h, fail 2 h, accept h, and since IDA raises the order
+only after k + 2 steps of one size, the order stayed 1 (IDA's counters over
+half a revolution: 2,731 accepted steps, 2,492 error-test failures, 5,223
+attempts, against 505 attempts from the undeformed start, whose ringing
+raised the order before the steps grew). A growth of 1.5x fails the test
+no more; the same run takes 244 attempts (242 accepted, 2 failures), fewer
+than the undeformed start's 464, and its mid-span history is 1.8e-7 of its
+peak off a run at rtol 1e-11 (the trapped run: 3.7e-5;
+tests/test_ida_native.py). Measured on the paper's sets (1N1C, 2N1C3F,
+Nodal 4 lumped, Nodal 8 consistent; half a revolution, both starts, rtol
+1e-4 ... 1e-8, 23 points, same run against IDA's controller): 0.72-0.96x the
+steps, the trap itself aside (0.05x), for mid-span errors 0.2-2.0x those of
+IDA's controller (smaller at 17 of the 23 points); the renewed Jacobian is
+what makes the smaller growth pay (growth 1.5x alone took up to 1.7x the
+steps). What it does not fix: a rod at E x 1e4 started quasi-static with
+``elastic_atol="deflection"`` (1e4 times finer elastic atols for the same
+lag) still spends most of its steps at order 1: 21,782 attempts with 3,855
+failures at rtol 1e-4 (IDA's controller: 59,883 and 29,932), 250,963 at
+rtol 1e-6 (612,029); from the undeformed start 11,294 at rtol 1e-4. Nor the
+order selection among BDF 3-5 on undamped stiff modes: the same rod, "length"
+tolerances, started quasi-static, one revolution, took 1,194 to 7,214 steps
+for rtol 0.7e-6 ... 1.5e-6 (IDA's controller 938 to 7,747); with
+``max_order=2`` 831 to 1,130 (IDA's 1,125 to 1,855).
 
 Output loop. All output times come back from one ``IDA.solve(t_out, ...)``
 call (scikit-sundae's C loop over IDASolve in normal mode, stopping at
@@ -140,6 +168,7 @@ from flexdae.errors import (
 )
 from flexdae.mbs.model import Model
 from flexdae.post.results import BodyInfo, Results, Status
+from flexdae.solve import ida_native
 
 log = logging.getLogger(__name__)
 
@@ -148,6 +177,15 @@ EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any 
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
 JACOBIANS = ("analytic", "dq")
+STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
+JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
+_COUNTERS = (
+    "accepted_steps",
+    "error_test_failures",
+    "convergence_failures",
+    "jacobian_evaluations",
+    "last_order",
+)
 ELASTIC_ATOLS = ("length", "deflection")
 DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
 
@@ -697,7 +735,8 @@ def _algebraic(system, N) -> list[int]:
 
 @dataclass(frozen=True)
 class _Solution:
-    """IDA's outputs: rows at t_out[0..k], and the time reached if it stopped early."""
+    """IDA's outputs: rows at t_out[0..k], and the time reached if it stopped early;
+    ``counters``: IDA's own statistics (``ida_native.Native.counters``), or None."""
 
     t: np.ndarray
     y: np.ndarray
@@ -706,28 +745,36 @@ class _Solution:
     success: bool
     message: str
     njev: int
+    counters: dict | None = None
+
+
+def _tune(ida, t0: float, y0, yp0):
+    """Initialize IDA at (t0, y0, yp0) and set its step controller (module docstring,
+    "Step controller"); returns its ``ida_native.Native`` or None."""
+    ida.init_step(float(t0), y0, yp0)
+    native = ida_native.attach(ida)
+    if native is not None:
+        native.set_step_growth(STEP_GROWTH)
+        native.set_jacobian_refresh(JACOBIAN_REFRESH)
+    return native
 
 
 def _solve(ida, t_out, y0, yp0) -> _Solution:
     """All output times in one scikit-sundae call (IDA.solve, normal mode, tstop t_end).
 
     IDA.solve with two times returns IDA's internal steps instead, so a grid
-    of two (t0, t_end) is one IDA.step to t_end.
+    of two (t0, t_end) is one IDA.step to t_end. The controller settings of
+    ``_tune`` outlive the IDAReInit that IDA.solve starts with.
     """
+    native = _tune(ida, t_out[0], y0, yp0)
     if t_out.size > 2:
         r = ida.solve(t_out, y0, yp0)
-        return _Solution(r.t, r.y, r.yp, r.status, r.success, r.message, r.njev)
-    ida.init_step(t_out[0], y0, yp0)
-    r = ida.step(float(t_out[1]), "normal", None)
-    return _Solution(
-        np.array([t_out[0], r.t]),
-        np.vstack([y0, r.y]),
-        np.vstack([yp0, r.yp]),
-        r.status,
-        r.success,
-        r.message,
-        r.njev,
-    )
+        t, y, yp = r.t, r.y, r.yp
+    else:
+        r = ida.step(float(t_out[1]), "normal", None)
+        t, y, yp = np.array([t_out[0], r.t]), np.vstack([y0, r.y]), np.vstack([yp0, r.yp])
+    counters = native.counters() if native is not None else None
+    return _Solution(t, y, yp, r.status, r.success, r.message, r.njev, counters)
 
 
 def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, bool]:
@@ -743,7 +790,7 @@ def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, b
         return sol, False
     t, y, yp = [sol.t[:n]], [sol.y[:n]], [sol.yp[:n]]
     watch.armed, watch.tripped, watch.stop = False, False, False
-    ida.init_step(float(sol.t[-1]), sol.y[-1], sol.yp[-1])
+    native = _tune(ida, sol.t[-1], sol.y[-1], sol.yp[-1])
     r, diverged = sol, False
     for k in range(n, t_out.size):
         r = ida.step(float(t_out[k]), "normal", None)
@@ -765,8 +812,18 @@ def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, b
         bool(r.success),
         r.message,
         int(r.njev),
+        _add_counters(sol.counters, native.counters() if native is not None else None),
     )
     return out, diverged
+
+
+def _add_counters(first: dict | None, then: dict | None) -> dict | None:
+    """IDA's statistics over a run restarted once: the counts add, the order is the last."""
+    if first is None or then is None:
+        return None
+    out = {k: (v or 0) + (then[k] or 0) for k, v in first.items()}
+    out["last_order"] = then["last_order"]
+    return out
 
 
 _HINTS = {
@@ -831,6 +888,8 @@ def _integrate(ida, run: _Run) -> Results:
         "mean_step": float(t_res[-1] - t_out[0]) / max(counts["steps"], 1) if keep else np.nan,
         "stiffest_frequency": stiffest_frequency(system.model),
         "backend": system.backend_used.get(formulation, opts["backend"]),
+        # IDA's own statistics (None where ida_native could not reach them)
+        **(sol.counters or dict.fromkeys(_COUNTERS)),
     }
     t_post = time.perf_counter()
     parts = _postprocess(system, formulation, t_res, Y)

@@ -1,0 +1,82 @@
+"""IDA's step controller and counters through ``flexdae.solve.ida_native``.
+
+The quasi-static start's trap (``flexdae.solve.ida`` module docstring, "Step
+controller"): with IDA's own controller the paper's 1N1C rod, GGL, started
+quasi-static at rtol 1e-8, spends half a revolution at BDF order 1 with one
+failed doubling per accepted step; with flexdae's (growth <= 1.5x, a new
+Jacobian when cj changes by 1 %) it reaches order 5 at once.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+
+import flexdae as fd
+from cases import slider_crank as sc
+from flexdae.solve import ida_native
+
+HALF_REV = 0.0125  # half a revolution at 2400 rpm [s]
+
+
+def _run(rtol, initial, **kw):
+    return fd.simulate(
+        sc.build(coords="1N1C"), HALF_REV, rtol=rtol, dt_out=HALF_REV / 125, initial=initial, **kw
+    )
+
+
+def test_counters_are_idas_own():
+    """IDA's Jacobian count read through the pointer equals flexdae's count of its
+    own Jacobian callbacks (an independent tally: a wrong pointer cannot match it),
+    and IDA's accepted steps plus its failures are the step attempts flexdae counts
+    from the residual calls (measured: 505 = 503 + 2 + 0)."""
+    res = _run(1e-6, "undeformed")
+    s = res.stats
+    assert s["jacobian_evaluations"] == s["jacobian_calls"] > 0
+    attempts = s["accepted_steps"] + s["error_test_failures"] + s["convergence_failures"]
+    assert abs(attempts - s["steps"]) <= 2
+    assert 1 <= s["last_order"] <= 5
+    assert f"IDA: {s['accepted_steps']} accepted steps" in res.summary()
+
+
+def test_quasi_static_start_no_longer_sticks_at_order_one(monkeypatch):
+    """Measured 2026-12-18 (half a revolution, rtol 1e-8): IDA's controller 5,223
+    attempts for 2,731 accepted steps (2,492 failed doublings), flexdae's 244 for
+    242 (2 failures), fewer than the 464 of the undeformed start, which has the rod's
+    ringing to resolve; mid-span history 1.8e-7 of its peak off a run at rtol 1e-11
+    (the trapped run: 3.7e-5)."""
+    tuned = _run(1e-8, "quasi-static")
+    undeformed = _run(1e-8, "undeformed")
+    reference = sc.probes(_run(1e-11, "quasi-static"))["mid_y_local"]
+    s = tuned.stats
+    assert s["error_test_failures"] < 0.05 * s["accepted_steps"]
+    assert s["steps"] < undeformed.stats["steps"]
+    y = sc.probes(tuned)["mid_y_local"]
+    assert np.abs(y - reference).max() < 1e-6 * np.abs(reference).max()
+
+    monkeypatch.setattr(ida_native, "attach", lambda ida: None)  # IDA's own controller
+    trapped = _run(1e-8, "quasi-static")
+    assert trapped.stats["accepted_steps"] is None  # no counters without the pointer
+    assert trapped.stats["steps"] > 10 * s["steps"]
+
+
+def test_attach_leaves_an_unknown_object_alone(caplog):
+    """Anything but scikit-sundae 1.2's object layout: no pointer, one warning, and
+    nothing read from memory."""
+
+    class Wrapper:
+        _IDA__IDA = object()  # another size than scikit-sundae's Cython IDA
+
+    with caplog.at_level(logging.WARNING, logger="flexdae.solve.ida_native"):
+        assert ida_native.attach(Wrapper()) is None
+    assert "keeps its defaults" in caplog.text
+
+
+def test_a_refused_setting_raises_with_the_call_and_flag():
+    """IDA's error flag (here IDA_MEM_NULL, -20, for a null memory) comes back as an
+    error naming the call, not as a silently ignored setting."""
+    native = ida_native.Native(ida_native._library()[0], None)
+    with pytest.raises(ValueError, match=r"IDASetEtaMax\(1.5\) returned IDA flag -20"):
+        native.set_step_growth(1.5)
