@@ -840,7 +840,7 @@ def check_old(args) -> None:
     if args.no_old:
         args.old_why = "--no-old"
         return
-    if not (args.old / "flexdae" / "solve.py").exists():
+    if not (args.old / "flexdae" / "__init__.py").exists():
         args.old_why = (
             f"{args.old} missing; create it with: git worktree add --detach {args.old} {OLD_COMMIT}"
         )

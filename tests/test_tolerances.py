@@ -149,8 +149,9 @@ def test_deflection_tolerance_leaves_the_paper_rod_alone_and_tightens_a_stiff_on
 
 def _mid_span_error(youngs_modulus, rtol, elastic_atol, reference):
     """Largest mid-span deflection error over half a revolution, as a fraction of the
-    reference run's peak (1N1C, undeformed start: the quasi-static start of a stiff
-    rod falls into IDA's order-1 trap, flexdae.solve.ida module docstring)."""
+    reference run's peak (1N1C, undeformed start: started quasi-static with these
+    tolerances a stiff rod still spends most of its steps at BDF order 1,
+    flexdae.solve.ida module docstring, "Step controller")."""
     res = sc.run(
         coords="1N1C",
         youngs_modulus=youngs_modulus,
