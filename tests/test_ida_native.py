@@ -16,7 +16,7 @@ import pytest
 
 import flexdae as fd
 from cases import slider_crank as sc
-from flexdae.solve import ida_native
+from flexdae.solve import ida, ida_native
 
 HALF_REV = 0.0125  # half a revolution at 2400 rpm [s]
 
@@ -56,10 +56,21 @@ def test_quasi_static_start_no_longer_sticks_at_order_one(monkeypatch):
     y = sc.probes(tuned)["mid_y_local"]
     assert np.abs(y - reference).max() < 1e-6 * np.abs(reference).max()
 
-    monkeypatch.setattr(ida_native, "attach", lambda ida: None)  # IDA's own controller
-    trapped = _run(1e-8, "quasi-static")
-    assert trapped.stats["accepted_steps"] is None  # no counters without the pointer
-    assert trapped.stats["steps"] > 10 * s["steps"]
+    # IDA's own controller, as flexdae leaves it above CONTROLLER_MAX_SIZE variables
+    monkeypatch.setattr(ida, "CONTROLLER_MAX_SIZE", 0)
+    trapped = _run(1e-8, "quasi-static").stats
+    assert trapped["error_test_failures"] > 0.5 * trapped["accepted_steps"]
+    assert trapped["steps"] > 10 * s["steps"]
+    assert trapped["last_order"] is not None  # the counters come at every size
+
+
+def test_a_run_without_the_pointer_has_no_counters(monkeypatch):
+    """ida_native unavailable: IDA's controller, the counters None, the results intact."""
+    monkeypatch.setattr(ida_native, "attach", lambda ida: None)
+    res = _run(1e-6, "undeformed")
+    assert res.success
+    assert res.stats["accepted_steps"] is None and res.stats["last_order"] is None
+    assert "accepted steps" not in res.summary()
 
 
 def test_attach_leaves_an_unknown_object_alone(caplog):

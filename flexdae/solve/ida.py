@@ -87,8 +87,14 @@ by at most 1.5x per step (``STEP_GROWTH``, IDASetEtaMax) and renews the
 Jacobian at a 1 % change of cj (``JACOBIAN_REFRESH``, IDASetDeltaCjLSetup),
 through ``ida_native`` (scikit-sundae 1.2 wraps neither; when ``ida_native``
 cannot prove IDA's memory, IDA keeps its own controller and a warning says
-so). ``Results.stats`` gets IDA's own counters from there: accepted steps,
-error-test and convergence failures, Jacobian evaluations, last order.
+so). Only up to ``CONTROLLER_MAX_SIZE`` (200) DAE variables: above, the
+dense LU it renews more often costs more than the steps it saves (0.1 ms of
+the holed plate's "Nodal" run, 1,458 variables, held by BDF 5's stability at
+h w_max ~ 0.44: 12.0 ms per step against 10.2 with IDA's controller; the
+1287-coordinate Nodal strip, 2 ms: 14.4 against 10.8 ms), so IDA keeps its
+own controller there. At every size ``Results.stats`` gets IDA's own
+counters through ``ida_native``: accepted steps, error-test and convergence
+failures, Jacobian evaluations, last order.
 
 Why: the multipliers of a BDF step lag, and the lag depends on the step. On
 the GGL system backward Euler gives multipliers lam_IDA ~ lam(t - h/2), off
@@ -179,6 +185,7 @@ AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many va
 JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
+CONTROLLER_MAX_SIZE = 200  # the two settings above up to this many DAE variables (docstring)
 _COUNTERS = (
     "accepted_steps",
     "error_test_failures",
@@ -753,7 +760,7 @@ def _tune(ida, t0: float, y0, yp0):
     "Step controller"); returns its ``ida_native.Native`` or None."""
     ida.init_step(float(t0), y0, yp0)
     native = ida_native.attach(ida)
-    if native is not None:
+    if native is not None and len(y0) <= CONTROLLER_MAX_SIZE:
         native.set_step_growth(STEP_GROWTH)
         native.set_jacobian_refresh(JACOBIAN_REFRESH)
     return native
