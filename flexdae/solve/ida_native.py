@@ -7,15 +7,17 @@ calls on IDA's memory block, in the SUNDIALS library that the scikit-sundae
 wheel ships (``scikit_sundae.libs/libsundials_ida-*.so``). scikit-sundae keeps
 the pointer to that block in a private field of its Cython ``IDA`` object.
 
-``attach(ida)`` reads that field and proves it before using it: the first
-member of IDA's memory (``IDAMemRec.ida_sunctx``) must be the ``SUNContext``
-that scikit-sundae stores in the next field. ``tests/test_ida_native.py``
-checks on every run that IDA's own Jacobian count, read through the pointer,
-equals the one scikit-sundae reports. When anything does not fit (another
-wheel layout, another scikit-sundae, a Python build with another object
-header) ``attach`` returns None, flexdae logs why once, and IDA runs with its
-own controller: results stay correct, only the tuning of
-``flexdae.solve.ida`` and the counters are missing from that run.
+``attach(ida)`` reads that field and proves it before using it: the object must
+have scikit-sundae 1.2's size, and the first member of IDA's memory
+(``IDAMemRec.ida_sunctx``) must be the ``SUNContext`` that scikit-sundae stores
+in the next field. The library is opened by the path scikit-sundae's extension
+loaded it from, so the calls run in the same copy of IDA.
+``tests/test_ida_native.py`` checks that IDA's own Jacobian count, read through
+the pointer, equals flexdae's own count of its Jacobian callbacks. When
+anything does not fit (another wheel layout, another scikit-sundae, a Python
+build with another object header) ``attach`` returns None, flexdae logs why
+once, and IDA runs with its own controller: results stay correct, only the
+tuning of ``flexdae.solve.ida`` and the counters are missing from that run.
 """
 
 from __future__ import annotations
