@@ -186,13 +186,6 @@ JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
 CONTROLLER_MAX_SIZE = 200  # the two settings above up to this many DAE variables (docstring)
-_COUNTERS = (
-    "accepted_steps",
-    "error_test_failures",
-    "convergence_failures",
-    "jacobian_evaluations",
-    "last_order",
-)
 ELASTIC_ATOLS = ("length", "deflection")
 DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
 
@@ -896,7 +889,7 @@ def _integrate(ida, run: _Run) -> Results:
         "stiffest_frequency": stiffest_frequency(system.model),
         "backend": system.backend_used.get(formulation, opts["backend"]),
         # IDA's own statistics (None where ida_native could not reach them)
-        **(sol.counters or dict.fromkeys(_COUNTERS)),
+        **(sol.counters or dict.fromkeys(ida_native.COUNTERS)),
     }
     t_post = time.perf_counter()
     parts = _postprocess(system, formulation, t_res, Y)

@@ -31,14 +31,19 @@ import os
 log = logging.getLogger(__name__)
 
 _VOID, _INT, _LONG, _REAL = ctypes.c_void_p, ctypes.c_int, ctypes.c_long, ctypes.c_double
+# the counters of ``Native.counters``: name -> (IDA's getter, its C type)
+COUNTERS = {
+    "accepted_steps": ("IDAGetNumSteps", _LONG),
+    "error_test_failures": ("IDAGetNumErrTestFails", _LONG),
+    "convergence_failures": ("IDAGetNumNonlinSolvConvFails", _LONG),
+    "jacobian_evaluations": ("IDAGetNumJacEvals", _LONG),
+    "last_order": ("IDAGetLastOrder", _INT),
+}
+# every IDA call made here: name -> argument types
 _FUNCTIONS = {
     "IDASetEtaMax": (_VOID, _REAL),
     "IDASetDeltaCjLSetup": (_VOID, _REAL),
-    "IDAGetNumSteps": (_VOID, ctypes.POINTER(_LONG)),
-    "IDAGetNumErrTestFails": (_VOID, ctypes.POINTER(_LONG)),
-    "IDAGetNumNonlinSolvConvFails": (_VOID, ctypes.POINTER(_LONG)),
-    "IDAGetNumJacEvals": (_VOID, ctypes.POINTER(_LONG)),
-    "IDAGetLastOrder": (_VOID, ctypes.POINTER(_INT)),
+    **{name: (_VOID, ctypes.POINTER(ctype)) for name, ctype in COUNTERS.values()},
 }
 # scikit-sundae 1.2's Cython object: PyObject_HEAD (reference count, type), the
 # table of its cdef methods, then its 15 fields in declaration order, the first
@@ -89,20 +94,14 @@ class Native:
         self._set("IDASetDeltaCjLSetup", float(dcj))
 
     def counters(self) -> dict:
-        """IDA's own statistics since its last (re)initialization."""
-
-        def get(name, ctype=_LONG):
+        """IDA's own statistics since its last (re)initialization (``COUNTERS``;
+        None for one IDA refuses)."""
+        out = {}
+        for key, (name, ctype) in COUNTERS.items():
             x = ctype()
             flag = getattr(self._lib, name)(self._mem, ctypes.byref(x))
-            return int(x.value) if flag == 0 else None
-
-        return {
-            "accepted_steps": get("IDAGetNumSteps"),
-            "error_test_failures": get("IDAGetNumErrTestFails"),
-            "convergence_failures": get("IDAGetNumNonlinSolvConvFails"),
-            "jacobian_evaluations": get("IDAGetNumJacEvals"),
-            "last_order": get("IDAGetLastOrder", _INT),
-        }
+            out[key] = int(x.value) if flag == 0 else None
+        return out
 
 
 _WHY: set[str] = set()
