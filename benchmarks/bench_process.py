@@ -1,4 +1,4 @@
-"""Benchmark of issue 11: what one ``flexdae run`` of the slider-crank costs as a process.
+"""What one ``flexdae run`` costs as a process: warm (issue 11) and first runs (issue 21).
 
 Not a test. Every number is measured in this run on this machine, as the
 median of ``--repeat`` (>= 5) repetitions interleaved round by round, and
@@ -23,8 +23,18 @@ post-processing (``stats["post_time"]``) and the file writing (results.h5,
 probes.csv, run.json); and ``python -X importtime`` lists the largest
 imports of the whole process.
 
+First runs (``--first-run N``, N >= 1 rounds): a new venv in a temporary
+folder, ``pip install <repo>[all]`` (not editable: the compiled equations'
+cache starts empty in its site-packages), then in each round, with that
+cache emptied first: (a) ``flexdae run cases/four_bar.py`` (a closed-loop
+mechanism of rigid links, a spring and a drive; target <= 15 s), then (b)
+``flexdae run cases/slider_crank.py --set coords=1N1C`` (target <= 30 s),
+each a whole process; and once (c) the exact Nodal slider-crank
+(``--set coords=Nodal --set beam_theory=exact``, 0.1 s), reported. Each
+run's own "compiled the equations of this scene in X s" line is quoted.
+
     OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 python benchmarks/bench_process.py \\
-        [--repeat 5] [--out docs/benchmarks/bench_process.txt]
+        [--repeat 5] [--first-run 3] [--out docs/benchmarks/bench_process.txt]
 
 The flexdae imported is whatever the interpreter finds (``PYTHONPATH`` may
 point to another worktree); the CLI is the ``flexdae`` script next to
@@ -149,9 +159,78 @@ def _med(xs):
     return statistics.median(xs)
 
 
+def _first_runs(rounds: int, tmp: Path) -> list[str]:
+    """The first-run figures (module docstring), as report lines."""
+    venv = tmp / "venv"
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", f"{ROOT}[all]"],
+        check=True,
+        env=ENV,
+        stdout=subprocess.DEVNULL,
+    )
+    install = time.perf_counter() - t
+    cli = [str(py), str(venv / "bin" / "flexdae")]
+    cache = subprocess.run(
+        [str(py), "-c", "from flexdae.dae import compiled; print(compiled.cache_dir())"],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    runs = {
+        "(a) four-bar (rigid, spring, drive)": ["run", str(ROOT / "cases" / "four_bar.py")],
+        "(b) slider-crank 1N1C after (a)": ["run", str(CASE), "--set", "coords=1N1C"],
+    }
+    times = {k: [] for k in runs}
+    compile_lines = {k: [] for k in runs}
+
+    def one(args, out):
+        t = time.perf_counter()
+        p = subprocess.run(
+            [*cli, *args, "--out", str(out)], env=ENV, capture_output=True, text=True, check=True
+        )
+        lines = [ln for ln in p.stderr.splitlines() if "compiled the equations" in ln]
+        return time.perf_counter() - t, lines
+
+    for _ in range(rounds):
+        shutil.rmtree(cache, ignore_errors=True)
+        for k, args in runs.items():
+            w, lines = one(args, tmp / "first")
+            times[k].append(w)
+            compile_lines[k] += lines
+    shutil.rmtree(cache, ignore_errors=True)
+    exact = ["run", str(CASE), "--set", "coords=Nodal", "--set", "beam_theory=exact"]
+    w_exact, lines_exact = one(exact, tmp / "first_exact")
+    L = [
+        f"first runs: a new venv, pip install .[all] (not editable, {install:.0f} s), the "
+        f"compiled equations' cache ({cache}) emptied before each round; {rounds} rounds, "
+        "whole processes [s], median (min-max):"
+    ]
+    targets = {"(a)": 15.0, "(b)": 30.0}
+    for k, xs in times.items():
+        target = targets[k[:3]]
+        met = "met" if _med(xs) <= target else "NOT met"
+        L.append(
+            f"  {k:40s} {_med(xs):7.2f}  ({min(xs):.2f}-{max(xs):.2f})  target <= {target:.0f}: "
+            f"{met}"
+        )
+        for ln in compile_lines[k]:
+            L.append(f"      {ln}")
+    L.append(f"  {'(c) exact Nodal slider-crank, empty cache':40s} {w_exact:7.2f}  (one run)")
+    for ln in lines_exact:
+        L.append(f"      {ln}")
+    return L
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument(
+        "--first-run", type=int, default=0, metavar="N", help="N rounds of first runs (0: none)"
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "benchmarks" / "bench_process.txt")
     args = ap.parse_args(argv)
     if args.repeat < 5:
@@ -180,6 +259,7 @@ def main(argv=None) -> int:
         )
         phases.append(json.loads(p.stdout.strip().splitlines()[-1]))
     imports = _importtime(tmp / "it")
+    first = _first_runs(args.first_run, tmp) if args.first_run else []
     load1 = os.getloadavg()
     elapsed = time.perf_counter() - t_start
     shutil.rmtree(tmp, ignore_errors=True)
@@ -188,6 +268,7 @@ def main(argv=None) -> int:
     r_ida = _med(ida5) / _med(ida4)
     L = []
     L.append("bench_process: `flexdae run cases/slider_crank.py --set coords=1N1C` as a process")
+    L.append("warm: the compiled equations in their cache (a warm-up run first)")
     L.append(
         f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, "
         f"python {platform.python_version()}; load average (1, 5, 15 min) before "
@@ -222,6 +303,7 @@ def main(argv=None) -> int:
     L.append("largest imports of the whole process (-X importtime, cumulative [s], one run):")
     for c, n in imports:
         L.append(f"  {n:46s} {c:7.3f}")
+    L += first
     text = "\n".join(L) + "\n"
     print(text, end="")
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -101,6 +101,15 @@ GEOMETRY = {
 
 PROBES = ("mid_y_local", "reaction_x_local", "reaction_y_local", "slider_x", "crank_torque")
 
+# scenes whose equations ``flexdae compile`` prepares: between them every part this
+# case can have (linear, von Karman, exact, exact with the lumped rotations massless)
+COMPILE = (
+    {},
+    {"beam_theory": "von-karman", "coords": "Nodal"},
+    {"beam_theory": "exact", "coords": "Nodal", "mass": "consistent"},
+    {"beam_theory": "exact", "coords": "Nodal"},
+)
+
 
 def build(**params) -> fd.Model:
     """The slider-crank model for the given parameters (defaults: PARAMETERS)."""

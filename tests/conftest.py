@@ -1,16 +1,15 @@
 """Session set-up: numba's compiled equations exist before any test runs.
 
-The first use of ``flexdae.dae.compiled`` in a fresh checkout compiles the
-equations (about two minutes on two cores) and caches them next to
-equations.py. Compiling once here, in the test process, keeps that cost out
-of the tests that run flexdae in worker processes under a wall-time limit
+The first use of a scene's parts compiles their equations (``flexdae compile``
+does it for the installed cases: tens of seconds on two cores) and caches
+them. Compiling once here, in the test process, keeps that cost out of the
+tests that run flexdae in worker processes under a wall-time limit
 (test_fuzz, test_stress), which would otherwise each compile it, in
 parallel, against their limits.
 """
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 
@@ -19,14 +18,7 @@ def compiled_equations():
     from flexdae.dae import compiled
 
     if compiled.AVAILABLE:
-        from cases import slider_crank
-        from flexdae.dae.system import System
+        from flexdae.cli.compile import compile_cases
 
-        system = System(slider_crank.build(coords="1N1C", geometric_stiffening=True))
-        for formulation in ("ggl", "index3"):
-            system.residual_function(formulation, "numba")
-            system.jacobian_function(formulation, "numba")
-        q, v = system.model.initial_coordinates()
-        system.outputs_many(np.zeros(2), np.tile(q, (2, 1)), np.tile(v, (2, 1)), backend="numba")
-        system.powers_many(np.zeros(2), np.tile(q, (2, 1)), np.tile(v, (2, 1)), backend="numba")
+        compile_cases(report=lambda line: None)
     yield

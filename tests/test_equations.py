@@ -138,13 +138,15 @@ def test_numba_is_used_when_installed():
     system.residual_function("ggl", "auto")
     assert system.backend_used["ggl"] == ("numba" if compiled.AVAILABLE else "python")
     if compiled.AVAILABLE:
+        import inspect
+
         import numba.core.registry
 
-        from flexdae.dae import equations
+        from flexdae.dae.equations import entry
 
-        eqs = System.equations("auto")
+        eqs = system.equations("auto")
         assert isinstance(eqs.residual, numba.core.registry.CPUDispatcher)
-        assert eqs.residual.py_func.__code__.co_filename == equations.__file__
+        assert inspect.getsource(eqs.residual.py_func) == inspect.getsource(entry.residual)
 
 
 def test_unknown_backend_is_rejected():

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
+from flexdae.cli.compile import add_compile_command
 from flexdae.cli.mesh import add_mesh_command
 from flexdae.cli.run import add_run_command
 from flexdae.cli.stress import add_stress_command
@@ -17,7 +19,7 @@ __all__ = ["build_parser", "main"]
 
 DESCRIPTION = (
     "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress "
-    "| mesh``."
+    "| mesh | compile``."
 )
 
 
@@ -30,11 +32,22 @@ def build_parser() -> argparse.ArgumentParser:
     add_workprecision_command(sub)
     add_stress_command(sub)
     add_mesh_command(sub)
+    add_compile_command(sub)
     return ap
+
+
+def _show_compile_messages() -> None:
+    """The equations' first-run compile says what it does (``flexdae.dae.compiled``)."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("flexdae: %(message)s"))
+    log = logging.getLogger("flexdae.dae.compiled")
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    _show_compile_messages()
     try:
         args.func(args)
     except FlexdaeError as e:

@@ -19,9 +19,10 @@ IDA callbacks,
 the index-1 system [[M, Phi_q^T], [Phi_q, 0]] [v'; lam] = [Q; gamma] for
 consistent initial values, and the batched post-processing of many output
 times (``outputs_many``). Every one of them evaluates the equations of
-``flexdae.dae.equations``: compiled by numba (``backend="numba"``, the
-default when numba is installed) or as plain Python loops (``backend="python"``:
-the same numbers, ~100 times slower per call; for a machine without numba).
+``flexdae.dae.equations``: compiled by numba for the parts this model has
+(``backend="numba"``, the default when numba is installed;
+``flexdae.dae.compiled``) or as plain Python loops (``backend="python"``: the
+same numbers, ~100 times slower per call; for a machine without numba).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from flexdae.errors import InputError
 from flexdae.mbs.model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
-# "auto": numba when it imports, else numpy; both run the same source (equations.py)
+# "auto": numba when it imports, else plain Python; both run the same source (dae/equations/)
 BACKENDS = ("auto", "numba", "python")
 
 
@@ -101,13 +102,14 @@ class System:
             raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
         return "python"
 
-    @staticmethod
-    def equations(backend: str = "auto"):
-        """The module whose functions evaluate the equations: compiled or plain."""
+    def equations(self, backend: str = "auto"):
+        """The module whose functions evaluate this system's equations: compiled for the
+        parts of this model (``flexdae.dae.compiled``: loaded from the cache, or compiled
+        on first use) or plain."""
         if System.resolve_backend(backend) == "numba":
             from flexdae.dae import compiled
 
-            return compiled.jit
+            return compiled.prepare(self.arrays, self.nq, self.layout.size("ggl"))
         return equations
 
     # -- IDA callbacks ------------------------------------------------------------------
@@ -125,8 +127,7 @@ class System:
         y and yp are copied into buffers owned here, so whatever arrays IDA or a
         caller passes (read-only views, slices) the compiled equations see one
         argument type: numba compiles a single specialisation. With numba the
-        set-up calls the residual once, which loads (or compiles) it before any
-        clock starts."""
+        set-up loads (or compiles) the equations before any clock starts."""
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         self.backend_used[formulation] = used
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
@@ -138,8 +139,6 @@ class System:
             eq.residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, OUT)
             out[:] = OUT[0]
 
-        if used == "numba":
-            residual(0.0, np.zeros(N), np.zeros(N), np.empty(N))
         return residual
 
     def jacobian_function(self, formulation: str, backend: str = "auto"):
@@ -155,8 +154,6 @@ class System:
             eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, J1)
             JJ[:, :] = J1
 
-        if used == "numba":
-            jacobian(0.0, np.zeros(N), np.zeros(N), None, 1.0, np.empty((N, N)))
         return jacobian
 
     def make_residual(self, formulation: str):
@@ -215,6 +212,7 @@ class System:
         q = np.ascontiguousarray(q, dtype=float)
         zero = np.zeros_like(q)
         Jx, _ = equations.body_jacobians(A.I, A.R, A.Z, q, zero, zero)
+        equations.add_nl_tangents(Jx, A.I, A.R, q)
         Kt = np.zeros((self.nq, self.nq))
         for name in self.layout.bodies:
             f = self.layout.elastic_coordinates(name)

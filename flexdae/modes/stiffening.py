@@ -7,7 +7,7 @@ An option of the body stage, ``FlexibleBody(..., beam_theory=...)``:
   second-order axial strain below, for moderate rotations of the sections
   relative to the body frame;
 - ``"exact"`` (``ExactBeam``): the co-rotational shallow-arch Euler-Bernoulli
-  element of ``equations.cr_element``, exact for rigid motions of every
+  element of ``flexdae.fem.beam_exact.cr_element``, exact for rigid motions of every
   element, valid for rotations and displacements of any size with small
   strains.
 
@@ -102,7 +102,7 @@ What the projection keeps and what it neglects
 
 Evaluation: on the full mesh, d = Psi q_f (a Ritz projection), element by
 element with the functions ``vk_element`` and ``vk_element_tangent`` of
-``flexdae.dae.equations`` (the DAE calls the same ones, compiled), and
+``flexdae.fem.beam_vk`` (the DAE calls the same ones, compiled), and
 projected back: f = Psi^T f_d, K_t = Psi^T K_d Psi. A call costs O(n_elements
 m) for the force and O(ndof^2 m + ndof m^2) for the tangent.
 """
@@ -113,8 +113,9 @@ import logging
 
 import numpy as np
 
-from flexdae.dae import equations as eq
 from flexdae.errors import InputError
+from flexdae.fem import beam_energy as eq
+from flexdae.fem.beam_exact import cr_local
 from flexdae.modes.sets import ModeSet
 
 log = logging.getLogger(__name__)
@@ -161,13 +162,13 @@ class BeamEnergy:
 
     Base of ``VonKarman`` and ``ExactBeam``: both are evaluated element by
     element on the full mesh at d = Psi q_f by the functions of
-    ``flexdae.dae.equations`` (``nl_projected``: the DAE calls the same ones,
+    ``flexdae.fem.beam_energy`` (``nl_projected``: the DAE calls the same ones,
     compiled) and projected back, f = Psi^T f_d, K_t = Psi^T K_d Psi.
 
     Attributes
     ----------
     kind : int
-        ``equations.VON_KARMAN`` or ``equations.EXACT``.
+        ``beam_energy.VON_KARMAN`` or ``beam_energy.EXACT``.
     theory : str
         ``"von-karman"`` or ``"exact"``.
     EA : float
@@ -204,9 +205,9 @@ class BeamEnergy:
     def __repr__(self):
         return f"{type(self).__name__}({self.name!r}, m={self.size}, elements={self.elements})"
 
-    # -- evaluation: the equations of flexdae.dae.equations (nl_projected) --------------
+    # -- evaluation: the element energies of flexdae.fem.beam_energy (nl_projected) ------
     def element_data(self) -> tuple:
-        """The element data ``ed`` of ``equations.nl_element`` (what arrays.py packs)."""
+        """The element data ``ed`` of ``beam_energy.nl_element`` (what arrays.py packs)."""
         return (
             self.kind,
             int(self.membrane == "pointwise"),
@@ -427,7 +428,7 @@ class ExactBeam(BeamEnergy):
             cos, sin of the chord in the body frame [-] and the chord length l [m].
         """
         de = self._nodal_element_dofs(d)
-        out = np.array([eq.cr_local(dk, self.element_length)[:3] for dk in de.reshape(-1, 6)])
+        out = np.array([cr_local(dk, self.element_length)[:3] for dk in de.reshape(-1, 6)])
         out = out.reshape(*de.shape[:-1], 3)
         return out[..., 1], out[..., 2], out[..., 0]
 

@@ -1,0 +1,226 @@
+"""Floating frame of reference: every body's mass matrix, quadratic velocity and
+elastic forces, and their derivatives.
+
+Shabana 2005, eqs. 5.96-5.130 (the paper's eq. 12), per body with invariants
+m, c0, J0, C, c_sq, b0, G, M_ff (``flexdae.modes.sets.Invariants``),
+sbar = c0 + C q_f:
+
+    M_RR = m I        M_Rt = B sbar           M_Rf = A C
+    M_tt = J0 + 2 c_sq.q_f + q_f.M_ff q_f     M_tf = b0 + G q_f      M_ff
+    Q_R = A sbar w^2 - 2 w B C v_f
+    Q_t = -2 w (c_sq + M_ff q_f).v_f
+    Q_f = w^2 (c_sq + M_ff q_f) - 2 w G v_f - K q_f - D v_f - f_nl(q_f)
+
+f_nl, the nonlinear elastic force beyond K q_f of the body's beam theory, is
+added by ``flexdae.dae.equations.beams``. A rigid body is the case m = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexdae.dae.equations.fields import (
+    B_BW,
+    B_C0,
+    B_FOFF,
+    B_J0,
+    B_M,
+    B_MASS,
+    B_QS,
+    F_B0,
+    F_C,
+    F_CSQ,
+    M_D,
+    M_G,
+    M_K,
+    M_MFF,
+    body_matrix,
+    ivec,
+    rvec,
+    sizes,
+    zvec,
+)
+from flexdae.fem.loops import band, band_matvec
+
+
+def body_mass_terms(I, R, Z, q, b):
+    """The entries of body b's block of M(q): M_Rt = B sbar (complex: x, y rows), M_tt,
+    M_Rf = A C (m,) complex and M_tf = b0 + G q_f (m,); M_RR = m I and M_ff are constant."""
+    s, m, f0 = ivec(I, B_QS)[b], ivec(I, B_M)[b], ivec(I, B_FOFF)[b]
+    bw = ivec(I, B_BW)[b]
+    Call, csq_all, b0_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ), rvec(I, R, F_B0)
+    th = q[s + 2]
+    eb = np.cos(th) + 1j * np.sin(th)
+    qf = q[s + 3 : s + 3 + m]
+    sbar = zvec(I, Z, B_C0)[b]
+    Mtt = rvec(I, R, B_J0)[b]
+    Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
+    Gq = band_matvec(body_matrix(I, R, M_G, b), qf, bw)
+    AC = np.empty(m, dtype=np.complex128)
+    btf = np.empty(m)
+    for j in range(m):
+        sbar += Call[f0 + j] * qf[j]
+        Mtt += (2 * csq_all[f0 + j] + Mq[j]) * qf[j]
+        AC[j] = eb * Call[f0 + j]
+        btf[j] = b0_all[f0 + j] + Gq[j]
+    return 1j * eb * sbar, Mtt, AC, btf
+
+
+def body_mass(I, R, Z, q):
+    """M(q), (nq, nq), block diagonal by body (``body_mass_terms``)."""
+    nq = sizes(I)[0]
+    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+    mass = rvec(I, R, B_MASS)
+    M = np.zeros((nq, nq))
+    for b in range(qs.size):
+        s, m = qs[b], ms[b]
+        Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
+        Mff = body_matrix(I, R, M_MFF, b)
+        for j in range(m):
+            M[s, s + 3 + j] = M[s + 3 + j, s] = AC[j].real
+            M[s + 1, s + 3 + j] = M[s + 3 + j, s + 1] = AC[j].imag
+            M[s + 2, s + 3 + j] = M[s + 3 + j, s + 2] = btf[j]
+            lo, hi = band(j, m, bws[b])
+            for i in range(lo, hi):
+                M[s + 3 + i, s + 3 + j] = Mff[i, j]
+        M[s, s] = M[s + 1, s + 1] = mass[b]
+        M[s, s + 2] = M[s + 2, s] = Bs.real
+        M[s + 1, s + 2] = M[s + 2, s + 1] = Bs.imag
+        M[s + 2, s + 2] = Mtt
+    return M
+
+
+def mass_times(I, R, Z, q, a):
+    """M(q) a, (nq,), without forming M (``body_mass_terms``; O(m bw) per body)."""
+    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+    mass = rvec(I, R, B_MASS)
+    out = np.zeros(sizes(I)[0])
+    for b in range(qs.size):
+        s, m = qs[b], ms[b]
+        Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
+        af = a[s + 3 : s + 3 + m]
+        Ma = band_matvec(body_matrix(I, R, M_MFF, b), af, bws[b])
+        ax, ay, al = a[s], a[s + 1], a[s + 2]
+        x = mass[b] * ax + Bs.real * al
+        y = mass[b] * ay + Bs.imag * al
+        th = Bs.real * ax + Bs.imag * ay + Mtt * al
+        for j in range(m):
+            x += AC[j].real * af[j]
+            y += AC[j].imag * af[j]
+            th += btf[j] * af[j]
+            out[s + 3 + j] = AC[j].real * ax + AC[j].imag * ay + btf[j] * al + Ma[j]
+        out[s] = x
+        out[s + 1] = y
+        out[s + 2] = th
+    return out
+
+
+def body_forces(I, R, Z, q, v):
+    """Q_v + Q_e of every body: quadratic velocity, linear elastic and damping forces,
+    (nq,) (the nonlinear elastic forces: ``beams.add_nl_forces``)."""
+    nq = sizes(I)[0]
+    qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
+    c0 = zvec(I, Z, B_C0)
+    Call, csq_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ)
+    F = np.zeros(nq)
+    for b in range(qs.size):
+        s, m, f0 = qs[b], ms[b], foff[b]
+        th, w = q[s + 2], v[s + 2]
+        eb = np.cos(th) + 1j * np.sin(th)
+        qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
+        bw = ivec(I, B_BW)[b]
+        Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
+        Gv = band_matvec(body_matrix(I, R, M_G, b), vf, bw)
+        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, bw)
+        Dv = band_matvec(body_matrix(I, R, M_D, b), vf, bw)
+        sbar = c0[b]
+        Cv = 0j
+        Qt = 0.0
+        for j in range(m):
+            sbar += Call[f0 + j] * qf[j]
+            Cv += Call[f0 + j] * vf[j]
+            csq = csq_all[f0 + j] + Mq[j]
+            Qt -= 2 * w * csq * vf[j]
+            F[s + 3 + j] = w * w * csq - 2 * w * Gv[j] - Kq[j] - Dv[j]
+        QR = eb * sbar * w * w - 2j * w * eb * Cv
+        F[s] = QR.real
+        F[s + 1] = QR.imag
+        F[s + 2] = Qt
+    return F
+
+
+def body_jacobians(I, R, Z, q, v, a):
+    """d(M a - Q_v - Q_e)/dq and d(-Q_v - Q_e)/dv of every body, each (nq, nq), Q_e the
+    linear elastic and damping forces (the nonlinear tangent: ``beams.add_nl_tangents``)."""
+    nq = sizes(I)[0]
+    qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
+    c0 = zvec(I, Z, B_C0)
+    Call, csq_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ)
+    Jx = np.zeros((nq, nq))
+    Jv = np.zeros((nq, nq))
+    for b in range(qs.size):
+        s, m, f0 = qs[b], ms[b], foff[b]
+        th, w = q[s + 2], v[s + 2]
+        eb = np.cos(th) + 1j * np.sin(th)
+        aR = a[s] + 1j * a[s + 1]
+        al = a[s + 2]
+        qf, vf, af = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m], a[s + 3 : s + 3 + m]
+        Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
+        K, D = body_matrix(I, R, M_K, b), body_matrix(I, R, M_D, b)
+        bw = ivec(I, B_BW)[b]
+        Mq, Mv = band_matvec(Mff, qf, bw), band_matvec(Mff, vf, bw)
+        Gv = band_matvec(G, vf, bw)
+        GTa = band_matvec(G, af, bw, True)
+        h = -1j * np.conj(eb) * aR  # B^T a_R
+        sbar = c0[b]
+        Caf = 0j
+        Cvf = 0j
+        csv = 0.0
+        for j in range(m):
+            Cj = Call[f0 + j]
+            sbar += Cj * qf[j]
+            Caf += Cj * af[j]
+            Cvf += Cj * vf[j]
+            csq = csq_all[f0 + j] + Mq[j]
+            csv += csq * vf[j]
+            eC = eb * Cj  # A C_j
+            X = (1j * al - w * w) * eC  # R rows, q_f columns
+            Jx[s, s + 3 + j] = X.real
+            Jx[s + 1, s + 3 + j] = X.imag
+            X = 2j * w * eC
+            Jv[s, s + 3 + j] = X.real
+            Jv[s + 1, s + 3 + j] = X.imag
+            hC = (np.conj(Cj) * h).real
+            Jx[s + 2, s + 3 + j] = hC + 2 * csq * al + GTa[j] + 2 * w * Mv[j]
+            Jx[s + 3 + j, s + 2] = hC
+            Jv[s + 2, s + 3 + j] = 2 * w * csq
+            Jv[s + 3 + j, s + 2] = -2 * w * csq + 2 * Gv[j]
+            lo, hi = band(j, m, bw)
+            for i in range(lo, hi):
+                Jx[s + 3 + j, s + 3 + i] = al * G[j, i] - w * w * Mff[j, i] + K[j, i]
+                Jv[s + 3 + j, s + 3 + i] = 2 * w * G[j, i] + D[j, i]
+        As = eb * sbar
+        Bs = 1j * As
+        X = -As * al + 1j * eb * Caf - Bs * w * w - 2 * w * eb * Cvf
+        Jx[s, s + 2] = X.real
+        Jx[s + 1, s + 2] = X.imag
+        X = -2 * w * As + 2j * eb * Cvf
+        Jv[s, s + 2] = X.real
+        Jv[s + 1, s + 2] = X.imag
+        Jx[s + 2, s + 2] = -(np.conj(As) * aR).real
+        Jv[s + 2, s + 2] = 2 * csv
+    return Jx, Jv
+
+
+def strain_energy(I, R, q):
+    """Linear elastic energy of every body, 1/2 q_f.K q_f [J] (the nonlinear part:
+    ``beams.nl_energy``)."""
+    qs, ms = ivec(I, B_QS), ivec(I, B_M)
+    U = 0.0
+    for b in range(qs.size):
+        s, m = qs[b], ms[b]
+        qf = q[s + 3 : s + 3 + m]
+        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, ivec(I, B_BW)[b])
+        for j in range(m):
+            U += 0.5 * Kq[j] * qf[j]
+    return U
