@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexdae.dae import equations as eq
-from flexdae.mbs.forces import _ConstantPointForce, _Gravity, _PointForce, _SpringDamper, _Torsional
+from flexdae.errors import ModelError
 from flexdae.mbs.model import StateLayout
 from flexdae.modes.stiffening import GAUSS_W, BeamEnergy
 
@@ -198,6 +198,57 @@ def massless(body) -> np.ndarray:
     return modes.massless.astype(np.int64)
 
 
+class _Forces:
+    """What the packers of the applied forces fill in (``PACKERS``)."""
+
+    def __init__(self, qs, point):
+        self.qs = qs  # first coordinate of each body in q
+        self.point = point  # point(body, s0, E, name) -> its index
+        self.loads = []  # (point, F(t), body frame?) of the time-dependent loads
+        self.F_const = {}  # point -> constant global force (conservative)
+        self.springs = []  # (point a, point b or -1, ground point, k, c, l0)
+        self.torsions = []  # (q index of theta_a, of theta_b or -1, k, c, angle0)
+
+
+def _pack_gravity(f, p: _Forces) -> None:
+    """m g at each body's mass centre: a constant global point force."""
+    for i, m, c0, C, _n in f.items:
+        k = p.point(i, np.asarray(c0) / m, np.asarray(C) / m, f"gravity {f.name!r}")
+        p.F_const[k] = p.F_const.get(k, 0) + m * _c2(f.g)
+
+
+def _pack_constant_point_force(f, p: _Forces) -> None:
+    k = p.point(f.i, f.kin.s0, f.kin.E, f"force {f.name!r}")
+    p.F_const[k] = p.F_const.get(k, 0) + _c2(f.fn(0.0))
+
+
+def _pack_point_force(f, p: _Forces) -> None:
+    k = p.point(f.i, f.kin.s0, f.kin.E, f"force {f.name!r}")
+    p.loads.append((k, f.fn, bool(f.body_frame)))
+
+
+def _pack_spring(f, p: _Forces) -> None:
+    ends = [p.point(i, kin.s0, kin.E, f"spring {f.name!r}") for i, kin in f.ends]
+    ground = 0j if f.ground is None else _c2(f.ground)
+    p.springs.append((ends[0], ends[1] if len(ends) == 2 else -1, ground, f.k, f.c, f.l0))
+
+
+def _pack_torsion(f, p: _Forces) -> None:
+    idx = [p.qs[i] + 2 for i, _n in f.idx]
+    p.torsions.append((idx[0], idx[1] if len(idx) == 2 else -1, f.k, f.c, f.a0))
+
+
+# each kind of resolved force (``kind`` of flexdae.mbs.forces' resolved classes) and the
+# function that lays it out in the packed arrays
+PACKERS = {
+    "gravity": _pack_gravity,
+    "constant_point_force": _pack_constant_point_force,
+    "point_force": _pack_point_force,
+    "spring": _pack_spring,
+    "torsion": _pack_torsion,
+}
+
+
 def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     """Pack a model (its bodies, resolved constraints and resolved forces).
 
@@ -263,28 +314,22 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
                         Lr.append(rows.start + i)
                         Lc.append(col)
                         Lv.append(Lb[i, j])
-    loads, F_const = [], {}
-    springs, torsions, vks = [], [], []
+    packed = _Forces(qs, point)
     for f in forces:
-        if isinstance(f, _Gravity):
-            for i, m, c0, C, _n in f.items:
-                k = point(i, np.asarray(c0) / m, np.asarray(C) / m, f"gravity {f.name!r}")
-                F_const[k] = F_const.get(k, 0) + m * _c2(f.g)
-        elif isinstance(f, _PointForce):
-            k = point(f.i, f.kin.s0, f.kin.E, f"force {f.name!r}")
-            if isinstance(f, _ConstantPointForce):
-                F_const[k] = F_const.get(k, 0) + _c2(f.fn(0.0))
-            else:
-                loads.append((k, f.fn, bool(f.body_frame)))
-        elif isinstance(f, _SpringDamper):
-            ends = [point(i, kin.s0, kin.E, f"spring {f.name!r}") for i, kin in f.ends]
-            ground = 0j if f.ground is None else _c2(f.ground)
-            springs.append((ends[0], ends[1] if len(ends) == 2 else -1, ground, f.k, f.c, f.l0))
-        elif isinstance(f, _Torsional):
-            idx = [qs[i] + 2 for i, _n in f.idx]
-            torsions.append((idx[0], idx[1] if len(idx) == 2 else -1, f.k, f.c, f.a0))
-        else:  # pragma: no cover - every force type of flexdae.mbs.forces is handled
-            raise TypeError(f"flexdae.dae.arrays: no equations for force {f!r}")
+        packer = PACKERS.get(getattr(f, "kind", None))
+        if packer is None:
+            raise ModelError(
+                f"force {f.name!r}: flexdae.dae.arrays has no packer for its kind "
+                f"{getattr(f, 'kind', None)!r} (known: {sorted(PACKERS)})"
+            )
+        packer(f, packed)
+    loads, F_const, springs, torsions = (
+        packed.loads,
+        packed.F_const,
+        packed.springs,
+        packed.torsions,
+    )
+    vks = []
     npt = len(pts)
     Lc = [col if isinstance(col, int) else 2 * npt + col[1] for col in Lc]
     F[eq.P_B] = _ints([p[0] for p in pts])

@@ -4,11 +4,13 @@ A scene pays only for the forces it adds: gravity is not implied.
 
 Each force resolves to data (bodies, points, parameters); its generalized
 force, Jacobian, potential and power are written once, with every other
-term of the equations, in ``flexdae.dae.equations``.
+term of the equations, in ``flexdae.dae.equations``; each resolved force names its
+``kind``, the packer of ``flexdae.dae.arrays.PACKERS`` that lays it out.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 
 import numpy as np
@@ -24,6 +26,8 @@ from flexdae.errors import (
     check_vector,
 )
 from flexdae.mbs.bodies import PointKinematics
+
+log = logging.getLogger(__name__)
 
 
 class Force:
@@ -101,6 +105,8 @@ class _Gravity:
     """Resolved gravity: per body (index, mass, c0, C, n_coords); equations in
     flexdae.dae.equations (a point force m g at each body's mass centre)."""
 
+    kind = "gravity"  # what flexdae.dae.arrays packs it as (its PACKERS)
+
     def __init__(self, name, g, items):
         self.name, self.g = name, g
         self.items = [(i, b.inv.mass, b.inv.c0, b.inv.C, b.n_coords) for i, b in items]
@@ -146,6 +152,8 @@ class PointForce(Force):
 class _PointForce:
     """Resolved point force: body index, point, F(t) and its frame."""
 
+    kind = "point_force"
+
     def __init__(self, name, i, kin, fn, body_frame):
         self.name, self.i, self.kin, self.fn, self.body_frame = name, i, kin, fn, body_frame
         self.bodies = [i]
@@ -153,6 +161,8 @@ class _PointForce:
 
 class _ConstantPointForce(_PointForce):
     """A constant force in the global frame: conservative, V = -f . r_P(x)."""
+
+    kind = "constant_point_force"
 
 
 class SpringDamper(Force):
@@ -167,7 +177,7 @@ class SpringDamper(Force):
     b : (body_name, point), or ``ground=(x, y)``
     stiffness : float [N/m]
     damping : float [N s/m]
-    free_length : float [m]; default: the initial distance.
+    free_length : float [m]; default: the initial distance (logged, with its value).
     """
 
     def __init__(
@@ -206,6 +216,8 @@ class _SpringDamper:
     """Resolved spring-damper: its ends (body index, point), parameters and free length
     (the initial distance unless given)."""
 
+    kind = "spring"
+
     def __init__(self, spec, ends):
         self.name = spec.name
         self.k, self.c, self.ground = spec.k, spec.c, spec.ground
@@ -220,6 +232,11 @@ class _SpringDamper:
             ]
             other = r[1] if len(r) == 2 else self.ground
             self.l0 = float(np.linalg.norm(r[0] - other))
+            log.info(
+                "force %r: no free_length given; it is the initial distance, %.6g m",
+                self.name,
+                self.l0,
+            )
 
 
 class TorsionalSpringDamper(Force):
@@ -254,6 +271,8 @@ class TorsionalSpringDamper(Force):
 
 class _Torsional:
     """Resolved torsional spring-damper on theta_a - theta_b: bodies (index, n_coords)."""
+
+    kind = "torsion"
 
     def __init__(self, name, k, c, a0, idx):
         self.name, self.k, self.c, self.a0, self.idx = name, k, c, a0, idx
