@@ -99,7 +99,12 @@ class Body:
 
 
 class RigidBody(Body):
-    """Planar rigid body with its frame at the centre of mass.
+    """Planar rigid body.
+
+    Its frame may sit anywhere on the body (a joint, a corner of a drawing):
+    the centre of mass is ``center_of_mass`` in that frame, the origin by
+    default. Points, positions and the body's coordinates in ``Results`` are
+    those of the frame.
 
     Parameters
     ----------
@@ -108,9 +113,12 @@ class RigidBody(Body):
     inertia : float
         Moment of inertia about the centre of mass [kg m^2].
     points : dict[str, (x, y)]
-        Named points in the body frame [m] (e.g. joint locations).
+        Named points in the body frame [m] (e.g. joint locations). Two names are
+        always there: ``"cm"`` (the centre of mass) and ``"origin"`` (the frame's).
     position, angle, velocity, angular_velocity
         Initial pose and velocity of the frame (projected onto the constraints).
+    center_of_mass : (x, y)
+        The centre of mass in the body frame [m].
     """
 
     def __init__(
@@ -124,11 +132,13 @@ class RigidBody(Body):
         angle: float = 0.0,
         velocity=(0.0, 0.0),
         angular_velocity: float = 0.0,
+        center_of_mass=(0.0, 0.0),
     ):
         self.name = check_name("RigidBody", name)
         m = check_positive(f"RigidBody {name!r}", "mass", mass)
         J = check_positive(f"RigidBody {name!r}", "inertia", inertia)
-        self.inv = Invariants.rigid(m, J)
+        self.center_of_mass = check_vector(f"RigidBody {name!r}", "center_of_mass", center_of_mass)
+        self.inv = Invariants.rigid(m, J, self.center_of_mass)
         self.K = np.zeros((0, 0))
         self.D = np.zeros((0, 0))
         if points is not None and not isinstance(points, dict):
@@ -139,19 +149,29 @@ class RigidBody(Body):
             str(k): check_vector(f"RigidBody {name!r}", f"points[{k!r}]", v)
             for k, v in (points or {}).items()
         }
+        for reserved in ("cm", "origin"):
+            if reserved in self.points:
+                raise InputError(
+                    f"RigidBody {name!r}: points[{reserved!r}] is reserved (the "
+                    f"{'centre of mass' if reserved == 'cm' else 'frame origin'}); name it "
+                    "otherwise, or give center_of_mass"
+                )
         self._init_pose(position, angle, velocity, angular_velocity)
 
     def point(self, where) -> PointOp:
-        """A named point, ``"cm"`` (the frame origin) or explicit (x, y) [m]."""
+        """A named point, ``"cm"`` (the centre of mass), ``"origin"`` (the frame's) or
+        explicit (x, y) in the body frame [m]."""
         if isinstance(where, str):
-            if where in ("cm", "origin"):
+            if where == "cm":
+                s0 = self.center_of_mass.copy()
+            elif where == "origin":
                 s0 = np.zeros(2)
             elif where in self.points:
                 s0 = self.points[where]
             else:
                 raise ModelError(
                     f"body {self.name!r} has no point {where!r}; it has "
-                    f"{sorted(self.points) + ['cm']}"
+                    f"{sorted(self.points) + ['cm', 'origin']}"
                 )
         else:
             s0 = check_finite(f"body {self.name!r}", "point", where).reshape(2)

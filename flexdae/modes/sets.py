@@ -360,13 +360,16 @@ class Invariants:
         )
 
     @classmethod
-    def rigid(cls, mass: float, inertia: float) -> Invariants:
-        """A rigid body whose frame sits at its centre of mass."""
+    def rigid(cls, mass: float, inertia: float, center_of_mass=(0.0, 0.0)) -> Invariants:
+        """A rigid body of ``inertia`` about its centre of mass [kg m^2], which sits at
+        ``center_of_mass`` (x, y) [m] in the body frame: c0 = m c, J0 = J + m |c|^2
+        (parallel axes, Shabana 2005 sec. 5.5)."""
         z = np.zeros((0,))
+        c = np.asarray(center_of_mass, dtype=float).reshape(2)
         return cls(
             mass=float(mass),
-            c0=np.zeros(2),
-            J0=float(inertia),
+            c0=float(mass) * c,
+            J0=float(inertia) + float(mass) * float(c @ c),
             C=np.zeros((2, 0)),
             c_sq=z,
             b0=z,
