@@ -25,7 +25,7 @@ from flexdae.fem.plane import PlaneElastic, PlaneMesh, read_mesh, write_mesh
 from flexdae.fem.strip import strip_mesh
 from flexdae.mbs.bodies import Damping, FlexibleBody, RigidBody
 from flexdae.mbs.constraints import Driver, Motion, Prismatic, Revolute, Weld
-from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, TorsionalSpringDamper
+from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, Torque, TorsionalSpringDamper
 from flexdae.mbs.model import Model
 from flexdae.modes.sets import ModeSet, craig_bampton, mode_set
 from flexdae.modes.stiffening import THEORIES as BEAM_THEORIES
@@ -76,6 +76,7 @@ __all__ = [
     "SolverError",
     "SpringDamper",
     "Status",
+    "Torque",
     "TorsionalSpringDamper",
     "Weld",
     "craig_bampton",

@@ -119,6 +119,10 @@ class Assembled:
     F_const : ndarray, shape (npt,) complex
         Constant global point forces (point loads, gravity at the mass centres);
         conservative: the potential of ``equations.potential``.
+    torques : tuple of (int, int, callable, bool)
+        Applied moments: q index of theta_a, of theta_b (-1: the ground), M(t) or
+        M(t, angle, rate), whether it takes the state (``flexdae.dae.system``
+        adds them to the equations: Python callables, like the loads).
     point_names : tuple of str
         What each point is, for messages.
     """
@@ -133,6 +137,7 @@ class Assembled:
     loads: tuple
     F_const: np.ndarray
     point_names: tuple
+    torques: tuple = ()
 
     def inputs_at(self):
         """A fast ``fn(t) -> (f, df, Fg, Fb)`` for one time (each (1, n)): the IDA
@@ -208,6 +213,7 @@ class _Forces:
         self.F_const = {}  # point -> constant global force (conservative)
         self.springs = []  # (point a, point b or -1, ground point, k, c, l0)
         self.torsions = []  # (q index of theta_a, of theta_b or -1, k, c, angle0)
+        self.torques = []  # (q index of theta_a, of theta_b or -1, M(...), of the state?)
 
 
 def _pack_gravity(f, p: _Forces) -> None:
@@ -238,6 +244,11 @@ def _pack_torsion(f, p: _Forces) -> None:
     p.torsions.append((idx[0], idx[1] if len(idx) == 2 else -1, f.k, f.c, f.a0))
 
 
+def _pack_torque(f, p: _Forces) -> None:
+    idx = [p.qs[i] + 2 for i in f.idx]
+    p.torques.append((idx[0], idx[1] if len(idx) == 2 else -1, f.fn, bool(f.state)))
+
+
 # each kind of resolved force (``kind`` of flexdae.mbs.forces' resolved classes) and the
 # function that lays it out in the packed arrays
 PACKERS = {
@@ -246,6 +257,7 @@ PACKERS = {
     "point_force": _pack_point_force,
     "spring": _pack_spring,
     "torsion": _pack_torsion,
+    "torque": _pack_torque,
 }
 
 
@@ -398,4 +410,5 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
         loads=tuple(loads),
         F_const=Fc,
         point_names=tuple(p[3] for p in pts),
+        torques=tuple(packed.torques),
     )

@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flexdae.dae import equations
-from flexdae.dae.arrays import assemble, massless
+from flexdae.dae.arrays import assemble, evaluate, massless
 from flexdae.errors import InputError
 from flexdae.mbs.model import Model, StateLayout
 
@@ -132,12 +132,19 @@ class System:
         self.backend_used[formulation] = used
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
 
+        torques, nq = self.arrays.torques, self.nq
+
         def residual(t, y, yp, out):
             f, df, Fg, Fb = inputs(t)
             Y[0] = y
             YP[0] = yp
             eq.residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, OUT)
             out[:] = OUT[0]
+            for ia, ib, fn, state in torques:  # M a - Q = 0: -M on theta_a, +M on theta_b
+                M = _torque(fn, state, t, y, ia, ib, nq)
+                out[nq + ia] -= M
+                if ib >= 0:
+                    out[nq + ib] += M
 
         return residual
 
@@ -147,12 +154,25 @@ class System:
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         y1, yp1, J1 = np.empty(N), np.empty(N), np.empty((N, N))
 
+        states = [tq for tq in self.arrays.torques if tq[3]]
+        nq = self.nq
+
         def jacobian(t, y, yp, res, cj, JJ):
             _, _, Fg, Fb = inputs(t)
             y1[:] = y
             yp1[:] = yp
             eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, J1)
             JJ[:, :] = J1
+            for ia, ib, fn, _ in states:  # dM/d(angle), dM/d(rate) by central differences
+                dM_da, dM_dr = _torque_slopes(fn, t, y, ia, ib, nq)
+                for row, sign in ((ia, -1.0), (ib, 1.0)):
+                    if row < 0:
+                        continue
+                    JJ[nq + row, ia] += sign * dM_da
+                    JJ[nq + row, nq + ia] += sign * dM_dr
+                    if ib >= 0:
+                        JJ[nq + row, ib] -= sign * dM_da
+                        JJ[nq + row, nq + ib] -= sign * dM_dr
 
         return jacobian
 
@@ -170,7 +190,29 @@ class System:
         A = self.arrays
         t = np.atleast_1d(np.asarray(t, float))
         f, df, ddf, Fg, Fb = A.inputs(t)
-        return eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
+        out = eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
+        if A.torques:
+            out = (*out[:2], out[2] + self.torque_forces(t, Q, V)[0], *out[3:])
+        return out
+
+    def torque_forces(self, t, Q, V) -> tuple[np.ndarray, np.ndarray]:
+        """The generalized forces (T, nq) of the applied torques at the times t (T,) and
+        states Q, V (T, nq), and their power (T,) [W]: M (w_a - w_b) summed."""
+        t = np.atleast_1d(np.asarray(t, float))
+        G = np.zeros((t.size, self.nq))
+        power = np.zeros(t.size)
+        for ia, ib, fn, state in self.arrays.torques:
+            rate = V[:, ia] - (V[:, ib] if ib >= 0 else 0.0)
+            if state:
+                angle = Q[:, ia] - (Q[:, ib] if ib >= 0 else 0.0)
+                M = np.array([float(fn(tk, a, w)) for tk, a, w in zip(t, angle, rate)])
+            else:
+                M = evaluate(fn, t, ())
+            G[:, ia] += M
+            if ib >= 0:
+                G[:, ib] -= M
+            power += M * rate
+        return G, power
 
     def terms(self, t, q, v=None) -> StateTerms:
         """M, Phi_q, Q, gamma and Phi at one state (v = 0 if not given), from one
@@ -317,13 +359,38 @@ class System:
         Q, V = _owned(Q), _owned(V)
         _, _, _, Fg, Fb = A.inputs(np.asarray(t, float))
         Fvar = Fg - A.F_const[None, :]
-        return eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
+        p_applied, p_damping = eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
+        if A.torques:
+            p_applied = p_applied + self.torque_forces(t, Q, V)[1]
+        return p_applied, p_damping
 
     def energy(self, q, v) -> dict:
         """Kinetic, strain and potential (of conservative applied forces) energy [J]."""
         Q, V = np.asarray(q, float)[None], np.asarray(v, float)[None]
         o = self.outputs_many(np.zeros(1), Q, V, backend="python")
         return {k: float(o[k][0]) for k in ("kinetic", "strain", "potential")}
+
+
+def _torque(fn, state: bool, t: float, y, ia: int, ib: int, nq: int) -> float:
+    """M of one applied torque at time t and state y (q then v): M(t), or M(t, angle,
+    rate) of the relative angle theta_a - theta_b and its rate (b = -1: the ground)."""
+    if not state:
+        return float(fn(t))
+    angle = y[ia] - (y[ib] if ib >= 0 else 0.0)
+    rate = y[nq + ia] - (y[nq + ib] if ib >= 0 else 0.0)
+    return float(fn(t, angle, rate))
+
+
+def _torque_slopes(fn, t: float, y, ia: int, ib: int, nq: int) -> tuple[float, float]:
+    """dM/d(angle), dM/d(rate) of a state-dependent torque by central differences
+    (steps 1e-7 of the value's size, at least 1e-7: rad, rad/s)."""
+    angle = y[ia] - (y[ib] if ib >= 0 else 0.0)
+    rate = y[nq + ia] - (y[nq + ib] if ib >= 0 else 0.0)
+    ha = 1e-7 * max(1.0, abs(angle))
+    hr = 1e-7 * max(1.0, abs(rate))
+    dM_da = (float(fn(t, angle + ha, rate)) - float(fn(t, angle - ha, rate))) / (2 * ha)
+    dM_dr = (float(fn(t, angle, rate + hr)) - float(fn(t, angle, rate - hr))) / (2 * hr)
+    return dM_da, dM_dr
 
 
 def _owned(X) -> np.ndarray:

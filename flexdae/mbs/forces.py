@@ -277,3 +277,78 @@ class _Torsional:
     def __init__(self, name, k, c, a0, idx):
         self.name, self.k, self.c, self.a0, self.idx = name, k, c, a0, idx
         self.bodies = [i for i, _ in idx]
+
+
+class Torque(Force):
+    """An applied moment about +Z on a body, or between two bodies.
+
+    The moment acts on the frame's angle: +M on ``body`` and, with ``reaction``,
+    -M on that body (a motor or actuator between two links; without it, the
+    reaction is on the ground). It does work M (w_body - w_reaction); it has no
+    potential (its work is in ``Results.energy``'s applied work).
+
+    Parameters
+    ----------
+    name : str
+    body : str
+        The body the moment +M acts on.
+    torque : float, callable t -> M, or callable (t, angle, rate) -> M
+        [N m]. A constant, a function of time, or of time and the relative angle
+        theta_body - theta_reaction [rad] and its rate [rad/s] (e.g. a motor's
+        torque-speed line). Its value is checked at t = 0 before any integration.
+    reaction : str, optional
+        The body the opposite moment acts on (default: the ground).
+    """
+
+    def __init__(self, name, body: str, torque, *, reaction: str | None = None):
+        self.name = check_name("Torque", name)
+        part = f"torque {name!r}"
+        for what, b in (("body", body), ("reaction", reaction)):
+            if not (isinstance(b, str) or (what == "reaction" and b is None)):
+                raise InputError(f"{part}: {what} must be a body name, got {b!r}")
+        self.body, self.reaction = body, reaction
+        if callable(torque):
+            n = _positional_count(torque)
+            if n not in (1, 3):
+                raise InputError(
+                    f"{part}: torque must be a number, a function of t, or a function of "
+                    f"(t, angle, rate); got a callable of {n} positional parameters"
+                )
+            self.fn, self.state = torque, n == 3
+            args = (0.0, 0.0, 0.0) if self.state else (0.0,)
+            check_number(part, "torque(t = 0)", torque(*args))
+        else:
+            value = check_number(part, "torque", torque)
+            self.fn, self.state = (lambda t, v=value: v), False
+        self.constant = not callable(torque)
+
+    def resolve(self, bodies):
+        idx = []
+        for n in (self.body, self.reaction):
+            if n is None:
+                continue
+            if n not in bodies:
+                raise ModelError(f"torque {self.name!r}: no body {n!r} (bodies: {sorted(bodies)})")
+            idx.append(bodies[n][0])
+        return _Torque(self.name, idx, self.fn, self.state)
+
+
+class _Torque:
+    """Resolved torque: body indices (on, reaction or none), M(t) or M(t, angle, rate)."""
+
+    kind = "torque"
+
+    def __init__(self, name, idx, fn, state):
+        self.name, self.idx, self.fn, self.state = name, idx, fn, state
+        self.bodies = list(idx)
+
+
+def _positional_count(fn) -> int:
+    import inspect
+
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # a builtin without a signature: a function of t
+        return 1
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(1 for p in sig.parameters.values() if p.kind in kinds and p.default is p.empty)

@@ -318,6 +318,13 @@ class Results:
         q = self.q[:, s]
         return {"x": q[:, 0], "y": q[:, 1], "theta": q[:, 2], "qf": q[:, 3:]}
 
+    def velocities(self, body: str) -> dict:
+        """``{"x", "y", "theta", "qf"}`` rates of a body's frame coordinates over time
+        [m/s, rad/s, and the elastic coordinates' units per s]."""
+        s = self._body(body).slice
+        v = self.v[:, s]
+        return {"x": v[:, 0], "y": v[:, 1], "theta": v[:, 2], "qf": v[:, 3:]}
+
     def nodal_displacements(self, body: str) -> np.ndarray:
         """Full nodal DOF vector u = Psi q_f (body frame), shape (T, ndof)."""
         b = self._body(body)
