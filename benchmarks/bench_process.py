@@ -173,12 +173,14 @@ def _first_runs(rounds: int, tmp: Path) -> list[str]:
     )
     install = time.perf_counter() - t
     cli = [str(py), str(venv / "bin" / "flexdae")]
+    # (run from tmp: from the repository, python -c would import its flexdae/)
     cache = subprocess.run(
         [str(py), "-c", "from flexdae.dae import compiled; print(compiled.cache_dir())"],
         env=ENV,
         capture_output=True,
         text=True,
         check=True,
+        cwd=tmp,
     ).stdout.strip()
     runs = {
         "(a) four-bar (rigid, spring, drive)": ["run", str(ROOT / "cases" / "four_bar.py")],
@@ -190,7 +192,12 @@ def _first_runs(rounds: int, tmp: Path) -> list[str]:
     def one(args, out):
         t = time.perf_counter()
         p = subprocess.run(
-            [*cli, *args, "--out", str(out)], env=ENV, capture_output=True, text=True, check=True
+            [*cli, *args, "--out", str(out)],
+            env=ENV,
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=tmp,
         )
         lines = [ln for ln in p.stderr.splitlines() if "compiled the equations" in ln]
         return time.perf_counter() - t, lines
