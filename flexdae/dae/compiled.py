@@ -281,27 +281,34 @@ def _load(name: str, path: Path) -> types.ModuleType:
     return mod
 
 
-def _pin_readers(core: types.ModuleType) -> None:
-    """Compile the field readers for one signature each before anything calls them.
+def _pinned() -> dict:
+    """Kernels compiled for one signature each before anything calls them.
 
-    Called with a field number (a constant), numba would compile one of each per
-    field (a constant argument is typed as a literal): 28 compilations of four
-    one-line functions on the 1N1C scene. Inlining them at numba's level instead
-    cost more than it saved (46.6 against 36.1 s of CPU, same scene)."""
-    if getattr(core, "PINNED", False):
-        return
+    Called with a constant argument (a field number, a literal True or False),
+    numba compiles one specialisation per value (the constant is typed as a
+    literal): the field readers were compiled 28 times on the 1N1C scene, the
+    exact element twice. Inlining the readers at numba's level instead cost more
+    than it saved (46.6 against 36.1 s of CPU, same scene)."""
     from numba import types as t
 
-    i1, r1, z1 = t.int64[::1], t.float64[::1], t.complex128[::1]
-    for fname, sig in {
+    i1, r1, z1, r2 = t.int64[::1], t.float64[::1], t.complex128[::1], t.float64[:, ::1]
+    return {
         "ivec": (i1, t.int64),
         "rvec": (i1, r1, t.int64),
         "zvec": (i1, z1, t.int64),
         "body_matrix": (i1, r1, t.int64, t.int64),
-    }.items():
-        getattr(core, fname).compile(sig)
-        getattr(core, fname).disable_compile()
-    core.PINNED = True
+        "cr_element": (r1, t.float64, r2, t.boolean),
+    }
+
+
+def _pin(mod: types.ModuleType) -> None:
+    """Compile the ``_pinned`` kernels that ``mod`` defines, and only those signatures."""
+    for fname, sig in _pinned().items():
+        fn = vars(mod).get(fname)
+        if fn is not None and getattr(fn, "py_func", None) is not None:
+            if fn.py_func.__module__ == mod.__name__ and not fn.signatures:
+                fn.compile(sig)
+                fn.disable_compile()
 
 
 def module(have: frozenset) -> types.ModuleType:
@@ -318,8 +325,8 @@ def module(have: frozenset) -> types.ModuleType:
     loaded = {}
     for group in GROUPS:
         loaded[group] = _load(names[group], paths[group])
-        if group == "core" and not entry_cached:
-            _pin_readers(loaded["core"])  # (cached entry points call no reader)
+        if not entry_cached:  # (cached entry points call no kernel)
+            _pin(loaded[group])
     mod = loaded["entry"]
     mod.CACHED = entry_cached
     mod.PARTS = have

@@ -111,6 +111,9 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
     nq, nc = sizes(I)[0], sizes(I)[1]
     cc = rvec(I, R, C_C)
     L = L_matrix(I, R)
+    # the residual needs no derivatives of the massless rows: empty arrays, sliced as the
+    # Jacobian's views are (one compiled specialisation of massless_rows for both)
+    no_jac = np.zeros((1, 1))[:0, :0]
     for t in range(Y.shape[0]):
         q, v = Y[t, :nq], Y[t, nq : 2 * nq]
         lam = Y[t, 2 * nq : 2 * nq + nc]
@@ -124,7 +127,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         for i in range(nq):
             out[t, i] = YP[t, i] - v[i]
             out[t, nq + i] = Ma[i] + g[i] - F[i]
-        massless_rows(I, R, q, v, out[t], (np.zeros((0, 0)), np.zeros((0, 0))))
+        massless_rows(I, R, q, v, out[t], (no_jac, no_jac))
         for i in range(nc):
             out[t, 2 * nq + i] = phi[i] - cc[i] - f[t, i]
         if ggl:
