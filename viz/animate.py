@@ -51,6 +51,7 @@ BACKGROUND = "white"
 RIGID_COLOR = (0.55, 0.57, 0.60)
 GROUND_COLOR = (0.25, 0.25, 0.25)
 REFERENCE_COLOR = (0.80, 0.80, 0.80)
+BAR_Y, BAR_HEIGHT = 0.12, 0.62  # the colour bar's frame in its view (fractions of the height)
 
 # field -> (label, unit, scale)
 UNITS = {
@@ -511,6 +512,9 @@ class _Scene:
         dt = dt[dt > 0]
         self.tdigits = max(1, math.ceil(-math.log10(dt.min()) - 1e-6)) if len(dt) else 3
         self.meshes, self.time_text = [], []
+        self.texts = []  # per view: {name: text actor}, for text_boxes()
+        self.labelled = bool(show_labels)
+        self.bar = None  # the colour bar actor (its title is a text actor of its own)
         for c, ser in enumerate(series_list):
             pl.subplot(0, c)
             pl.set_background(BACKGROUND)
@@ -527,9 +531,9 @@ class _Scene:
                         "title": bar_title,
                         "vertical": True,
                         "position_x": self.bar_x,
-                        "position_y": 0.12,
+                        "position_y": BAR_Y,
                         "width": 0.06 * n,
-                        "height": 0.66,
+                        "height": BAR_HEIGHT,
                         "fmt": "%.3g",
                         "color": "black",
                         "title_font_size": fs,
@@ -560,20 +564,40 @@ class _Scene:
                         pl.add_mesh(m["verts"], color=color, smooth_shading=True)
                     meshes[name] = m
             self.meshes.append(meshes)
-            self.time_text.append(
-                pl.add_text("t", position=(0.02, 0.93), viewport=True, font_size=fs, color="black")
+            texts = {}
+            texts["time"] = pl.add_text(
+                "t", position=(0.02, 0.93), viewport=True, font_size=fs, color="black"
             )
-            pl.add_text(
+            self.time_text.append(texts["time"])
+            texts["magnification"] = pl.add_text(
                 f"deformation x{self.magnify:g}",
                 position=(0.02, 0.03),
                 viewport=True,
                 font_size=max(8, fs - 2),
                 color="black",
             )
-            if show_labels:
-                pl.add_text(
-                    ser.label, position=(0.40, 0.93), viewport=True, font_size=fs, color="black"
+            if field is not None and c == n - 1:
+                # VTK draws a scalar bar's title over its top label when the view is
+                # small; the title goes above the bar's frame instead, at the view's edge
+                self.bar = pl.scalar_bars[bar_title]
+                self.bar.SetTitle("")
+                top = BAR_Y + BAR_HEIGHT + 0.025
+                title = pl.add_text(
+                    bar_title,
+                    position=(0.985, top),
+                    viewport=True,
+                    font_size=fs,
+                    color="black",
                 )
+                title.GetTextProperty().SetJustificationToRight()
+                title.GetTextProperty().SetVerticalJustificationToBottom()
+                texts["bar title"] = title
+            if show_labels:
+                # under the time line (beside it, a long time line ran into it)
+                texts["label"] = pl.add_text(
+                    ser.label, position=(0.02, 0.87), viewport=True, font_size=fs, color="black"
+                )
+            self.texts.append(texts)
             self._camera(lo, hi, W / n / H)
 
     # geometry builders (a new PolyData each frame, copied into the persistent mesh)
@@ -599,7 +623,7 @@ class _Scene:
 
     def _camera(self, lo, hi, aspect):
         # leave the right of the view for the colour bar, the top and bottom for text
-        x0, x1, y0, y1 = 0.03, self.bar_x - 0.04, 0.09, 0.90
+        x0, x1, y0, y1 = 0.03, self.bar_x - 0.04, 0.09, 0.84 if self.labelled else 0.90
         w, h = hi - lo
         scale = max(h / (2 * (y1 - y0)), w / (2 * (x1 - x0) * aspect))
         cx, cy = (lo + hi) / 2
@@ -639,6 +663,33 @@ class _Scene:
             self.time_text[c].SetInput(label)
         self.plotter.render()
         return np.asarray(self.plotter.screenshot(return_img=True))
+
+    def text_boxes(self) -> dict:
+        """Where the frame's texts and colour bar are, after ``render``.
+
+        Returns
+        -------
+        dict
+            ``{(view, name): (x0, y0, x1, y1)}`` [pixels from the window's lower
+            left corner]: each text actor's box (``time``, ``magnification``,
+            ``label``, ``bar title``) and, as ``colour bar``, the frame the
+            scalar bar draws its bar and tick labels in.
+        """
+        out = {}
+        for c, (texts, ren) in enumerate(zip(self.texts, self.plotter.renderers)):
+            for name, actor in texts.items():
+                if not actor.GetInput():
+                    continue
+                bb = [0.0] * 4
+                actor.GetBoundingBox(ren, bb)  # relative to the actor's anchor
+                ax, ay = actor.GetPositionCoordinate().GetComputedDisplayValue(ren)
+                out[c, name] = (ax + bb[0], ay + bb[2], ax + bb[1], ay + bb[3])
+        if self.bar is not None:
+            ren = self.plotter.renderers[len(self.texts) - 1]
+            x0, y0 = self.bar.GetPositionCoordinate().GetComputedDisplayValue(ren)
+            x1, y1 = self.bar.GetPosition2Coordinate().GetComputedDisplayValue(ren)
+            out[len(self.texts) - 1, "colour bar"] = (x0, y0, x1, y1)
+        return out
 
     def close(self):
         self.plotter.close()

@@ -1,9 +1,10 @@
 """Time histories of probes from several runs, one subplot per probe (matplotlib).
 
 Uses matplotlib's object interface with the Agg canvas (no pyplot, no global
-backend change), so it works without a display and leaves the caller's
-matplotlib state alone. Probe CSV files are those of ``flexdae run --out``:
-header ``t,<probe>,<probe>,...``, one row per output time
+backend change) and flexdae's figure style (``flexdae.studies.plots``), so it
+works without a display and leaves the caller's matplotlib state alone.
+Probe CSV files are those of ``flexdae run --out``: header
+``t,<probe>,<probe>,...``, one row per output time
 (``read_probes_csv`` is ``flexdae.studies.io.read_probes_csv``).
 """
 
@@ -18,7 +19,7 @@ from flexdae.studies.io import read_probes_csv  # the one reader of probe files
 
 from .checks import require
 
-__all__ = ["plot_probes", "read_probes_csv", "PROBE_UNITS"]
+__all__ = ["draw_probes", "plot_probes", "read_probes_csv", "PROBE_UNITS"]
 
 PROBE_UNITS = {
     "mid_y_local": "m",
@@ -27,6 +28,66 @@ PROBE_UNITS = {
     "slider_x": "m",
     "crank_torque": "N m",
 }
+
+
+def draw_probes(
+    runs: dict,
+    probes: list,
+    title: str | None = None,
+    *,
+    units: dict | None = None,
+):
+    """The figure of ``plot_probes`` (a matplotlib Figure on the Agg canvas).
+
+    One subplot per probe, one line per run: colours from flexdae's
+    colour-blind-safe palette, and a line style per run as well (solid,
+    dashed, dotted, dash-dot) so that overlapping histories stay apart.
+    """
+    if not runs:
+        raise InputError("plot_probes: no runs given")
+    probes = [probes] if isinstance(probes, str) else list(probes)
+    if not probes:
+        raise InputError("plot_probes: give at least one probe")
+    for label, (t, values) in runs.items():
+        missing = [p for p in probes if p not in values]
+        if missing:
+            raise InputError(
+                f"run {label!r} has no probe {missing[0]!r} (it has: {sorted(values)})"
+            )
+        for p in probes:
+            if np.shape(values[p]) != np.shape(t):
+                raise InputError(
+                    f"run {label!r}, probe {p!r}: shape {np.shape(values[p])} does not match "
+                    f"t {np.shape(t)}"
+                )
+    require("matplotlib", "plot")
+    from flexdae.studies import plots
+
+    units = {**PROBE_UNITS, **(units or {})}
+    styles = ("-", "--", ":", "-.")
+    with plots.styled():
+        fig, axes = plots.figure(
+            len(probes), 1, figsize=(8.0, 2.2 * len(probes) + 0.9), sharex=True
+        )
+        axes = axes[:, 0]
+        for ax, p in zip(axes, probes):
+            for k, (label, (t, values)) in enumerate(runs.items()):
+                ax.plot(
+                    t,
+                    values[p],
+                    label=label,
+                    color=plots.color(k),
+                    linestyle=styles[k % len(styles)],
+                    lw=1.3,
+                )
+            unit = units.get(p)
+            ax.set_ylabel(f"{p} [{unit}]" if unit else p)
+        axes[-1].set_xlabel("t [s]")
+        if len(runs) > 1:
+            axes[0].legend(loc="best")
+        if title:
+            fig.suptitle(title)
+    return fig
 
 
 def plot_probes(
@@ -57,43 +118,7 @@ def plot_probes(
     Path
         ``out_png``.
     """
-    if not runs:
-        raise InputError("plot_probes: no runs given")
-    probes = [probes] if isinstance(probes, str) else list(probes)
-    if not probes:
-        raise InputError("plot_probes: give at least one probe")
-    for label, (t, values) in runs.items():
-        missing = [p for p in probes if p not in values]
-        if missing:
-            raise InputError(
-                f"run {label!r} has no probe {missing[0]!r} (it has: {sorted(values)})"
-            )
-        for p in probes:
-            if np.shape(values[p]) != np.shape(t):
-                raise InputError(
-                    f"run {label!r}, probe {p!r}: shape {np.shape(values[p])} does not match "
-                    f"t {np.shape(t)}"
-                )
-    require("matplotlib", "plot")
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    fig = draw_probes(runs, probes, title, units=units)
+    from flexdae.studies.plots import save
 
-    units = {**PROBE_UNITS, **(units or {})}
-    fig = Figure(figsize=(8.0, 2.2 * len(probes) + 0.8), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(probes), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, p in zip(axes, probes):
-        for label, (t, values) in runs.items():
-            ax.plot(t, values[p], label=label, lw=1.2)
-        unit = units.get(p)
-        ax.set_ylabel(f"{p} [{unit}]" if unit else p)
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    if len(runs) > 1:
-        axes[0].legend(loc="best", fontsize="small")
-    if title:
-        fig.suptitle(title)
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=dpi)
-    return out_png
+    return save(fig, out_png, dpi=dpi)

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from flexdae.cli.mesh import add_mesh_command
+from flexdae.cli.replot import add_replot_command
 from flexdae.cli.run import add_run_command
 from flexdae.cli.stress import add_stress_command
 from flexdae.cli.study import add_study_commands
@@ -17,7 +18,7 @@ __all__ = ["build_parser", "main"]
 
 DESCRIPTION = (
     "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress "
-    "| mesh``."
+    "| mesh | replot``."
 )
 
 
@@ -30,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_workprecision_command(sub)
     add_stress_command(sub)
     add_mesh_command(sub)
+    add_replot_command(sub)
     return ap
 
 
