@@ -291,3 +291,54 @@ def test_a_mesh_body_is_drawn_as_its_deformed_cells(rendering, tmp_path):
         assert len(np.unique(colours // 8, axis=0)) > 10  # coloured by its stress field
         rows[k] = r.max() - r.min()
     assert rows[20.0] > rows[1.0] + 50  # measured 254 against 139 rows
+
+
+@pytest.mark.parametrize("size, views", [((1280, 720), 1), ((640, 360), 1), ((640, 360), 2)])
+def test_frame_text_stays_inside_and_apart(rendering, run, size, views):
+    """The animation frame's texts (time, magnification, run labels, the colour
+    bar's title) and the colour bar's frame lie inside the window and apart
+    (docs/animation_frame.png had the bar's title over its top tick label); the
+    bar's tick labels (dark pixels above the bar's frame) keep 2 pixels clear of
+    the title's box."""
+    from viz.animate import _Scene, load_series
+
+    res, beams = run
+    ser = load_series(res, beams=beams, geometry=GEOMETRY)
+    scene = _Scene(
+        [ser] * views,
+        field="max_bending_stress",
+        magnify=None,
+        window_size=size,
+        show_labels=views > 1,
+    )
+    try:
+        img = scene.render(30)
+        boxes = scene.text_boxes()
+    finally:
+        scene.close()
+    W, H = size
+    names = {name for _, name in boxes}
+    assert {"time", "magnification", "bar title", "colour bar"} <= names
+    assert ("label" in names) == (views > 1)
+    for key, (x0, y0, x1, y1) in boxes.items():
+        assert 0 <= x0 < x1 <= W and 0 <= y0 < y1 <= H, (key, (x0, y0, x1, y1))
+    items = list(boxes.items())
+    for i, (ka, a) in enumerate(items):
+        for kb, b in items[i + 1 :]:
+            apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+            assert apart, (ka, a, kb, b)
+    # pixels (rows from the top): going up from just inside the bar's frame, the dark
+    # rows right of its left edge are its top tick label until a gap of 3 blank rows;
+    # that label must end 3 rows below the title's box
+    bx0, _, _, by1 = boxes[views - 1, "colour bar"]
+    _, ty0, _, _ = boxes[views - 1, "bar title"]
+    dark = (img.astype(int).max(axis=2) < 100)[:, int(bx0) :].any(axis=1)
+    r, blank, label_top = H - int(by1) + 8, 0, None
+    while r > 0 and blank < 3:
+        r -= 1
+        if dark[r]:
+            label_top, blank = r, 0
+        elif label_top is not None:
+            blank += 1
+    assert label_top is not None  # the top tick label is drawn
+    assert label_top >= H - ty0 + 3, (label_top, H - ty0)
