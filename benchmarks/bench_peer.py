@@ -20,13 +20,21 @@ Error: max |mid_y_local - reference| / max |reference|. Times: the median of
 the repeats, the integration (flexdae: ``Results.stats["wall_time"]``; peer:
 around ``SolveDynamic``) and the whole call or process.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_peer.py [--repeat 3]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_peer.py [--repeat 3] [--out DIR]
+
+writes the table to ``DIR/bench_peer.txt`` (and prints it) and the figure
+``DIR/bench_peer.png``: error against integration time and against the whole
+call, flexdae's settings beside the peer's fixed steps. ``--replot TXT``
+draws the figure from a table an earlier run wrote, without running:
+
+    python benchmarks/bench_peer.py --replot docs/theories/bench_peer.txt --out docs/theories
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -138,15 +146,193 @@ def flexdae_runs(sc, params, repeat, ref):
     return out
 
 
-def row(name, runs):
+def summary(name, runs):
+    """(name, error, integration median, min, max, whole call or process, steps or None)."""
     a = np.array([r[:3] for r in runs])
     med = np.median(a, axis=0)
-    lo, hi = a[:, 0].min(), a[:, 0].max()
-    steps = f" | {runs[0][3]}" if len(runs[0]) > 3 else " | fixed"
+    steps = runs[0][3] if len(runs[0]) > 3 else None
+    return (name, med[2], med[0], a[:, 0].min(), a[:, 0].max(), med[1], steps)
+
+
+def row(s):
+    """The table row of a ``summary``."""
+    name, err, t, lo, hi, whole, steps = s
     return (
-        f"| {name} | {100 * med[2]:.2f} % | {med[0]:.2f} ({lo:.2f}-{hi:.2f}) | "
-        f"{med[1]:.2f}{steps} |"
+        f"| {name} | {100 * err:.2f} % | {t:.2f} ({lo:.2f}-{hi:.2f}) | {whole:.2f} | "
+        f"{'fixed' if steps is None else steps} |"
     )
+
+
+_ROW = re.compile(
+    r"^\| ((?:peer|flexdae): .+?) \| ([0-9.]+) % \| ([0-9.]+) \(([0-9.]+)-([0-9.]+)\) \| "
+    r"([0-9.]+) \| (fixed|\d+) \|$"
+)
+
+
+def read_table(path):
+    """The ``summary`` tuples of a table this benchmark printed (``--out``'s
+    bench_peer.txt, or its captured output), each row once."""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        m = _ROW.match(line.strip())
+        if m:
+            steps = None if m[7] == "fixed" else int(m[7])
+            nums = [float(m[i]) for i in range(2, 7)]
+            out.setdefault(m[1], (m[1], nums[0] / 100, *nums[1:], steps))
+    if not out:
+        raise SystemExit(f"{path}: no rows of bench_peer's table in it")
+    return list(out.values())
+
+
+# -- the figure ---------------------------------------------------------------------------
+# the reference's own error: the peer's 32 elements at h = 3.125e-7 s against 64 elements
+# (mesh, 7.6e-6) and against h / 2 (time, 4.7e-6); peer_exudyn/README.md, "How good the
+# reference is"
+REFERENCE_ERROR = 1e-5
+PEER_STEP = 1e-5
+
+
+def describe(name):
+    """What a row is: ``coordinates`` (colour), ``integrator`` (line style),
+    ``elements`` (marker) and ``rtol`` of a run named in the table."""
+    if name.startswith("peer: "):
+        n = int(re.search(r"cable (\d+)", name)[1])
+        return {
+            "coordinates": "Exudyn: ANCF cable (peer)",
+            "integrator": f"generalized-alpha, fixed h = {PEER_STEP:g} s",
+            "elements": n,
+            "rtol": None,
+        }
+    params = FLEXDAE_RUNS[name.removeprefix("flexdae: ")]
+    theory = params.get("beam_theory", "exact")
+    coords = params["coords"]
+    if coords == "Nodal":
+        coords = f"Nodal, {params.get('mass', 'lumped')} mass"
+    order = params.get("max_order", 5)
+    return {
+        "coordinates": f"flexdae: {theory} {coords}",
+        "integrator": f"IDA, BDF order {order}" + (" (its default)" if order == 5 else ""),
+        "elements": params.get("elements", 4),
+        "rtol": params.get("rtol", 1e-6),
+    }
+
+
+def figure(rows, path):
+    """Error against integration time (left) and against the whole call or
+    process (right), log-log: a colour per coordinate set, a line style per
+    integrator, a marker per mesh; lines join a set's meshes at one rtol and its
+    tolerances on one mesh (rtol labelled at the ends); the dotted level is the
+    reference's own error (``REFERENCE_ERROR``)."""
+    from flexdae.studies import plots
+
+    pts = [(describe(r[0]), r) for r in rows]
+    coords = list(dict.fromkeys(d["coordinates"] for d, _ in pts))
+    integrators = list(dict.fromkeys(d["integrator"] for d, _ in pts))
+    meshes = sorted({d["elements"] for d, _ in pts})
+
+    def groups(by, along):
+        out = {}
+        for d, r in pts:
+            out.setdefault(tuple(d[k] for k in by), []).append((d, r))
+        return [g for g in out.values() if len({d[along] for d, _ in g}) > 1]
+
+    lines = groups(("coordinates", "integrator", "rtol"), "elements")
+    tol_lines = groups(("coordinates", "integrator", "elements"), "rtol")
+    joined = {id(r) for g in lines + tol_lines for _, r in g}
+    with plots.styled():
+        fig, axes = plots.figure(1, 2, figsize=(12.5, 5.0), sharey=True, squeeze=True)
+        for ax, col_t, xlabel in (
+            (axes[0], 2, "integration time [s] (flexdae: IDA; peer: around SolveDynamic)"),
+            (axes[1], 5, "whole call (flexdae) or process (peer) [s]"),
+        ):
+            ends = []
+            for k, g in enumerate(lines + tol_lines):
+                g = sorted(g, key=lambda dr: dr[1][col_t])
+                d = g[0][0]
+                x = [r[col_t] for _, r in g]
+                y = [r[1] for _, r in g]
+                c = plots.color(coords.index(d["coordinates"]))
+                ax.plot(
+                    x,
+                    y,
+                    color=c,
+                    linestyle=("-", "--", ":", "-.")[integrators.index(d["integrator"]) % 4],
+                    label=f"{d['coordinates']}, {d['integrator']}",
+                )
+                if k >= len(lines):  # a line over tolerances: rtol at its ends
+                    for i in (0, len(g) - 1):
+                        tol = g[i][0]["rtol"]
+                        ends.append((x[i], y[i], f"rtol {plots.rtol_text(tol)}", c))
+            for d, r in pts:
+                ax.plot(
+                    [r[col_t]],
+                    [r[1]],
+                    linestyle="none",
+                    marker=plots.MARKERS[meshes.index(d["elements"]) % len(plots.MARKERS)],
+                    color=plots.color(coords.index(d["coordinates"])),
+                    markersize=6 if id(r) in joined else 7,
+                    mfc="white" if "order 2" in d["integrator"] else None,
+                    label=r[0],
+                )
+            ax.axhline(REFERENCE_ERROR, color=plots.NEUTRAL, ls=":", lw=1.4, label="reference")
+            ax.set_xlabel(xlabel)
+            ax.set_xlim(*plots.decade_limits([r[col_t] for r in rows]))
+            ax.set_ylim(*plots.decade_limits([r[1] for r in rows] + [REFERENCE_ERROR]))
+            plots.log_axes(ax)
+            ax._ends = ends
+        axes[0].set_ylabel("max |error| / max |reference| of mid_y_local [-]")
+        axes[0].set_title("error against integration time")
+        axes[1].set_title("error against the time a user waits")
+        styles = ("-", "--", ":", "-.")
+        legend = [
+            [(plots.key_handle(linestyle="none"), "colour: coordinates", "header")]
+            + [(plots.key_handle(color=plots.color(i)), c, "color") for i, c in enumerate(coords)],
+            [(plots.key_handle(linestyle="none"), "line: integrator", "header")]
+            + [
+                (
+                    plots.key_handle(
+                        linestyle=styles[i % 4],
+                        marker="o",
+                        color="k",
+                        mfc="white" if "order 2" in it else "k",
+                    ),
+                    it + (" (open markers)" if "order 2" in it else ""),
+                    "linestyle",
+                )
+                for i, it in enumerate(integrators)
+            ]
+            + [
+                (plots.key_handle(linestyle="none"), "marker: elements", "header"),
+            ]
+            + [
+                (
+                    plots.key_handle(
+                        linestyle="none", marker=plots.MARKERS[i], color=plots.NEUTRAL
+                    ),
+                    f"{n} elements",
+                    "marker",
+                )
+                for i, n in enumerate(meshes)
+            ]
+            + [
+                (
+                    plots.key_handle(color=plots.NEUTRAL, linestyle=":", lw=1.4),
+                    f"reference's own error (~{REFERENCE_ERROR:g})",
+                    "series",
+                )
+            ],
+        ]
+        plots.key_legend(
+            fig, plots.columns(legend), loc="outside lower center", ncols=2, frameon=False
+        )
+        fig.suptitle(
+            "flexdae against Exudyn: the paper's slider-crank at 2400 rpm over 0.1 s, "
+            "mid-span deflection against the peer's 32-element reference"
+        )
+        plots.freeze_layout(fig)
+        for ax in axes:
+            plots.place_labels(ax, ax._ends, fontsize=7.5)
+    return plots.save(fig, path)
 
 
 def main():
@@ -154,7 +340,22 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--peer-python", default="/work/peer-venv/bin/python")
     ap.add_argument("--reference", default=str(PEER / "out" / "ancf32_h3.125e-7.npz"))
+    ap.add_argument(
+        "--out",
+        default=str(HERE / "out"),
+        help="folder for bench_peer.txt (the table) and bench_peer.png (default benchmarks/out)",
+    )
+    ap.add_argument(
+        "--replot",
+        metavar="TXT",
+        help="draw bench_peer.png from a table this benchmark wrote (bench_peer.txt) into "
+        "--out, without running",
+    )
     args = ap.parse_args()
+    out = Path(args.out)
+    if args.replot:
+        print(f"wrote {figure(read_table(args.replot), out / 'bench_peer.png')}")
+        return
     d = np.load(args.reference)
     ref = (d["t"], d["mid_y_local"])
     sc = load_case("cases/slider_crank.py")
@@ -163,20 +364,23 @@ def main():
         "| steps |",
         "|---|---|---|---|---|",
     ]
+    rows = []
     if Path(args.peer_python).exists():
         for n in (4, 8):
-            lines.append(
-                row(
-                    f"peer: Exudyn ANCF cable {n}, h = 1e-5",
-                    peer(args.peer_python, n, 1e-5, args.repeat, ref),
+            rows.append(
+                summary(
+                    f"peer: Exudyn ANCF cable {n}, h = {PEER_STEP:g}",
+                    peer(args.peer_python, n, PEER_STEP, args.repeat, ref),
                 )
             )
+            lines.append(row(rows[-1]))
             print(lines[-1], flush=True)
     else:
         print(f"no peer venv at {args.peer_python}: flexdae only", file=sys.stderr)
     sc.run(**{**BASE, "t_end": 1e-3}, coords="Nodal", elements=4, beam_theory="exact")  # warm-up
     for name, params in FLEXDAE_RUNS.items():
-        lines.append(row(f"flexdae: {name}", flexdae_runs(sc, params, args.repeat, ref)))
+        rows.append(summary(f"flexdae: {name}", flexdae_runs(sc, params, args.repeat, ref)))
+        lines.append(row(rows[-1]))
         print(lines[-1], flush=True)
     cross = flexdae_runs(sc, CROSS_CHECK, 1, ref)[0]
     lines += [
@@ -186,6 +390,9 @@ def main():
         f"Load average at the end: {os.getloadavg()[0]:.2f} (2 cores).",
     ]
     print("\n".join(lines))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_peer.txt").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'bench_peer.txt'} and {figure(rows, out / 'bench_peer.png')}")
 
 
 if __name__ == "__main__":

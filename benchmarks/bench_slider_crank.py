@@ -95,6 +95,7 @@ import json
 import math
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -624,61 +625,117 @@ def print_b(args, mesh, modes, calls_why):
 
 
 def plot_b(args, mesh, modes) -> Path | None:
-    try:
-        import matplotlib
+    """The scaling figure of part (b) (``scaling_figure``) in ``--out``."""
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.ticker import NullLocator
+    def rows(runs):
+        return {
+            k: (per_step(o), call_time(o, "residual"), call_time(o, "jacobian"))
+            for k, (_, o) in runs.items()
+            if o.timed
+        }
+
+    title = (
+        f"slider-crank, {args.scaling_formulation}, rtol {args.rtol:g}: cost per step and per "
+        f"call ({platform.node()}, {time.strftime('%Y-%m-%d %H:%M')})"
+    )
+    try:
+        import matplotlib  # noqa: F401
     except ImportError:
         print("    (matplotlib not installed: no plot)")
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, runs, xlabel, xof in (
-        (axes[0], mesh, "rod elements (Nodal)", lambda k: k),
-        (
-            axes[1],
-            modes,
-            f"k normal modes + 1 constraint mode (kN1C, {MODES_MESH} elements)",
-            lambda k: k,
-        ),
-    ):
-        keys = [k for k, (_, o) in runs.items() if o.timed]
-        x = np.array([xof(k) for k in keys], float)
-        if not keys:
-            ax.set_title("no run finished in its budget", fontsize=9)
-            continue
-        for label, ys, style in (
-            ("wall / step", [per_step(runs[k][1]) for k in keys], "o-"),
-            ("residual call", [call_time(runs[k][1], "residual") for k in keys], "s--"),
-            ("Jacobian call", [call_time(runs[k][1], "jacobian") for k in keys], "^--"),
-        ):
-            ys = np.array(ys, float)
-            if np.isfinite(ys).any():
-                ax.loglog(x, ys * 1e3, style, ms=4, label=label)
-        ws = np.array([per_step(runs[k][1]) for k in keys]) * 1e3
-        # slope-1 guide through the target's base mesh (16 elements) if measured
-        i0 = keys.index(LINEAR_FROM) if runs is mesh and LINEAR_FROM in keys else 0
-        ax.loglog(x, ws[i0] * x / x[i0], "k:", lw=1, label="slope 1 (linear)")
-        ticks = x if x.size <= 8 else x[np.isin(x, 2.0 ** np.arange(8))]
-        ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
-        ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("time [ms]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(
-        f"slider-crank, {args.scaling_formulation}, rtol {args.rtol:g}: cost per step and per call "
-        f"({platform.node()}, {time.strftime('%Y-%m-%d %H:%M')})",
-        fontsize=10,
+    return scaling_figure(
+        rows(mesh), rows(modes), title, Path(args.out) / "bench_slider_crank_scaling.png"
     )
-    fig.tight_layout()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "bench_slider_crank_scaling.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+
+
+def scaling_figure(mesh, modes, title, path) -> Path:
+    """Cost per step and per call, log-log: against the Nodal mesh (left) and the
+    normal modes k of kN1C (right), with the linear cost through the target's
+    base mesh (16 elements) or the first point.
+
+    ``mesh``, ``modes``: ``{n or k: (wall per step, residual call, Jacobian call)}`` [s].
+    """
+    from flexdae.studies import plots
+
+    with plots.styled():
+        fig, axes = plots.figure(1, 2, figsize=(12.0, 4.8), squeeze=True)
+        for ax, runs, xlabel in (
+            (axes[0], mesh, "rod elements (Nodal)"),
+            (axes[1], modes, f"k normal modes + 1 constraint mode (kN1C, {MODES_MESH} elements)"),
+        ):
+            keys = sorted(runs)
+            if not keys:
+                ax.set_axis_off()
+                ax.set_title("no run finished in its budget")
+                continue
+            x = np.array(keys, float)
+            ys_all = []
+            for i, (label, mk) in enumerate(
+                (
+                    ("wall time per step", "o"),
+                    ("one residual call", "s"),
+                    ("one Jacobian call", "^"),
+                )
+            ):
+                ys = np.array([runs[k][i] for k in keys], float) * 1e3
+                ok = np.isfinite(ys)
+                if ok.any():
+                    ax.plot(x[ok], ys[ok], marker=mk, color=plots.color(i), label=label)
+                    ys_all += list(ys[ok])
+            ws = np.array([runs[k][0] for k in keys], float) * 1e3
+            i0 = keys.index(LINEAR_FROM) if runs is mesh and LINEAR_FROM in keys else 0
+            ax.plot(
+                x,
+                ws[i0] * x / x[i0],
+                color=plots.NEUTRAL,
+                linestyle=":",
+                lw=1.4,
+                label="linear (slope 1)",
+            )
+            ys_all += list(ws[i0] * x / x[i0])
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_ylim(*plots.decade_limits(ys_all))
+            plots.log_axes(ax, x=False)
+            ticks = x if x.size <= 8 else x[np.isin(x, 2.0 ** np.arange(8))]
+            ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
+            ax.xaxis.set_minor_locator(_null_locator())
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("time [ms]")
+            ax.legend(loc="upper left")
+        fig.suptitle(title)
+    return plots.save(fig, path)
+
+
+def _null_locator():
+    from matplotlib.ticker import NullLocator
+
+    return NullLocator()
+
+
+_SCALING_HEAD = re.compile(r"^\(b\) scaling, (\w+), rtol ([0-9.e+-]+)")
+_SCALING_ROW = re.compile(
+    r"^(\d+)(N1C)?\s+\d+\s+[0-9.e-]+\s+[0-9.]+\s+\d+\s+([0-9.]+)\s+\d+\s+([0-9.]+)\s+\S+"
+    r"\s+\d+\s+([0-9.]+)\s+\S+\s*$"
+)
+
+
+def read_scaling(path):
+    """(mesh, modes, title) of part (b) from this benchmark's printed output (a
+    run's stdout saved, e.g. docs/benchmarks/bench_slider_crank.txt): the rows
+    whose wall, steps and calls are numbers (a timed-out run's are not)."""
+    mesh, modes, title = {}, {}, "slider-crank: cost per step and per call"
+    for line in Path(path).read_text().splitlines():
+        m = _SCALING_HEAD.match(line)
+        if m:
+            title = f"slider-crank, {m[1]}, rtol {float(m[2]):g}: cost per step and per call"
+        m = _SCALING_ROW.match(line)
+        if m:
+            target = modes if m[2] else mesh
+            target[int(m[1])] = tuple(float(m[i]) * 1e-3 for i in (3, 4, 5))
+    if not (mesh or modes):
+        raise SystemExit(f"{path}: no part (b) table of bench_slider_crank in it")
+    return mesh, modes, f"{title} (from {Path(path).name})"
 
 
 # -- part (c) ------------------------------------------------------------------------------
@@ -807,6 +864,12 @@ def parse_args(argv=None):
     ap.add_argument("--refresh-reference", action="store_true")
     ap.add_argument("--cache", default=str(HERE / ".cache"))
     ap.add_argument("--out", default=str(HERE / "out"))
+    ap.add_argument(
+        "--replot",
+        metavar="TXT",
+        help="draw bench_slider_crank_scaling.png into --out from the printed output of an "
+        "earlier run (its part (b) tables), without running",
+    )
     args = ap.parse_args(argv)
     args.repeat = args.repeat or (1 if args.quick else 5)
     args.budget = args.budget or (90.0 if args.quick else 300.0)
@@ -868,6 +931,11 @@ def cpu_name() -> str:
 
 def main(argv=None) -> None:
     args = parse_args(argv)
+    if args.replot:
+        mesh, modes, title = read_scaling(args.replot)
+        path = Path(args.out) / "bench_slider_crank_scaling.png"
+        print(f"wrote {scaling_figure(mesh, modes, title, path)}")
+        return
     sys.path.insert(0, str(ROOT))
     from cases import slider_crank as sc
     from flexdae.studies import workprecision as wp

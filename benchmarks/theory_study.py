@@ -11,17 +11,25 @@ bound) is reported by its error type, without an error figure. The wall time is 
 integration (``Results.stats["wall_time"]``) and the whole ``run`` call.
 
 Writes ``docs/theories/report.md`` (the tables) and ``docs/theories/
-theories.png`` (error against speed). Run:
+theories.png`` (error against speed; ``report_<case>.md`` and ``<case>.png``
+with ``--cases`` one of them) to ``--out``. Run:
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/theory_study.py [--quick]
 
 ``--quick`` runs two speeds of each case (minutes instead of an hour).
+``--replot FILE ...`` draws the figure from the reports (or the printed log)
+of earlier runs without running anything; the docs' figures are drawn so:
+
+    python benchmarks/theory_study.py --replot docs/theories/slider_log.txt \\
+        docs/theories/report_spin.md
+    python benchmarks/theory_study.py --replot docs/theories/report_spin.md
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import time
 from pathlib import Path
 
@@ -115,37 +123,174 @@ def table(rows, speed_label):
     return "\n".join(lines)
 
 
-def figure(slider, spin, path):
-    import matplotlib
+# -- the figure ---------------------------------------------------------------------------
+THEORIES = (("linear", "linear"), ("von Karman", "von-karman"), ("exact", "exact"))
+CASES = {  # rows key: (panel title, x label)
+    "slider": ("slider-crank, one crank revolution: mid-span deflection", "crank speed [rpm]"),
+    "spin": ("spin-up beam, Ts = 15 s, to 20 s: tip deflection", "final spin rate Os [rad/s]"),
+}
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, rows, label in (
-        (axes[0], slider, "crank speed [rpm]"),
-        (axes[1], spin, "spin rate Os [rad/s]"),
-    ):
-        for name in dict.fromkeys(r[1] for r in rows):
-            pts = [(r[0], r[3]) for r in rows if r[1] == name and not np.isnan(r[3])]
-            if pts:
-                x, e = zip(*pts)
-                ax.semilogy(x, np.maximum(e, 1e-5), "o-", label=name)
-        ax.set_xlabel(label)
-        ax.set_ylabel("max error / peak of the converged exact model")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    axes[0].set_title("slider-crank, mid-span deflection")
-    axes[1].set_title("spin-up beam, tip deflection")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+def theory_and_basis(name):
+    """("exact", "Nodal 8 lumped") of a run name ("exact Nodal 8 lumped"): the beam
+    theory and the coordinates (a Nodal mesh without its mass is lumped, the cases'
+    default; remarks in brackets dropped)."""
+    for prefix, theory in THEORIES:
+        if name.startswith(prefix + " "):
+            rest = re.sub(r"\s*\(.*?\)", "", name[len(prefix) :]).strip()
+            if rest.startswith("Nodal") and not re.search("lumped|consistent", rest):
+                rest += " lumped"
+            return theory, rest
+    return "exact", name
+
+
+def figure(cases, path):
+    """Error against speed, a panel per case that has rows (``cases``: {"slider" |
+    "spin": rows}); colour: the coordinates, line style: the beam theory; a run
+    that stopped before its end (the linear spin-up diverges) is an x at the top."""
+    from flexdae.studies import plots
+
+    cases = {k: rows for k, rows in cases.items() if rows}
+    if not cases:
+        return None
+    names = [r[1] for rows in cases.values() for r in rows]
+    bases = list(dict.fromkeys(theory_and_basis(n)[1] for n in names))
+    theories = [t for _, t in THEORIES if any(theory_and_basis(n)[0] == t for n in names)]
+    with plots.styled():
+        fig, axes = plots.figure(1, len(cases), figsize=(5.6 * len(cases) + 2.2, 4.2))
+        stopped_any = False
+        for ax, (key, rows) in zip(axes[0], cases.items()):
+            title, xlabel = CASES[key]
+            errs = []
+            for name in dict.fromkeys(r[1] for r in rows):
+                theory, basis = theory_and_basis(name)
+                col = plots.color(bases.index(basis))
+                pts = [(r[0], r[3]) for r in rows if r[1] == name and not np.isnan(r[3])]
+                if pts:
+                    x, e = zip(*pts)
+                    ax.plot(
+                        x, e, marker="o", color=col, linestyle=plots.linestyle(theory), label=name
+                    )
+                    errs += e
+                stopped = [r[0] for r in rows if r[1] == name and np.isnan(r[3])]
+                if stopped:
+                    stopped_any = True
+                    ax.plot(
+                        stopped,
+                        [0.95] * len(stopped),
+                        linestyle="none",
+                        marker="x",
+                        markersize=7,
+                        mew=2,
+                        color=col,
+                        transform=ax.get_xaxis_transform(),
+                        clip_on=False,
+                        label=f"{name} (stopped)",
+                    )
+            ax.set_yscale("log")
+            ax.set_ylim(*plots.decade_limits(errs))
+            plots.log_axes(ax, x=False)
+            ax.set_xticks(sorted({r[0] for r in rows}))
+            ax.set_title(title)
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("max |error| / reference peak [-]")
+        groups = [
+            [(plots.key_handle(linestyle="none"), "colour: coordinates", "header")]
+            + [(plots.key_handle(color=plots.color(i)), b, "color") for i, b in enumerate(bases)],
+            [(plots.key_handle(linestyle="none"), "line: beam theory", "header")]
+            + [
+                (plots.key_handle(linestyle=plots.linestyle(t)), name, "linestyle")
+                for name, t in THEORIES
+                if t in theories
+            ],
+            [(plots.key_handle(linestyle="none"), "marker", "header")]
+            + [(plots.key_handle(linestyle="none", marker="o"), "max error of a run", "marker")]
+            + (
+                [
+                    (
+                        plots.key_handle(linestyle="none", marker="x", mew=2),
+                        "stopped before its end (diverged)",
+                        "marker",
+                    )
+                ]
+                if stopped_any
+                else []
+            ),
+        ]
+        plots.key_legend(
+            fig,
+            plots.columns(groups),
+            loc="outside lower center",
+            ncols=len(groups),
+            frameon=False,
+        )
+    return plots.save(fig, path)
+
+
+# -- redrawing from what a run wrote -----------------------------------------------------------
+_MD_ROW = re.compile(r"^\| ([0-9.]+) \| (.+?) \| (\S+) \| (-|[0-9.]+ %) \| (\S+) \| (\S+) \|$")
+_LOG_SPEED = re.compile(r"^(rpm|spin_rate)=([0-9.]+): reference")
+_LOG_RUN = re.compile(
+    r"^  (.+?): (\S+) err ([0-9.]+) int ([0-9.]+) s run ([0-9.]+) s steps \d+$|^  (.+?): (\w+): "
+)
+
+
+def read_rows(path):
+    """``{"slider": rows, "spin": rows}`` from a report this benchmark wrote
+    (``report*.md``: its tables) or from its printed log (lines ``rpm=300:
+    reference ...`` and ``  <name>: <status> err ... int ... s run ... s``)."""
+    text = Path(path).read_text()
+    out = {"slider": [], "spin": []}
+    key = None
+    for line in text.splitlines():
+        if line.startswith("## Slider-crank"):
+            key = "slider"
+        elif line.startswith("## Spin-up"):
+            key = "spin"
+        m = _MD_ROW.match(line)
+        if m and key:
+            err = np.nan if m[4] == "-" else float(m[4][:-2]) / 100
+            out[key].append((float(m[1]), m[2], m[3], err, float(m[5]), float(m[6])))
+            continue
+        m = _LOG_SPEED.match(line)
+        if m:
+            key, speed = ("slider" if m[1] == "rpm" else "spin"), float(m[2])
+            continue
+        m = _LOG_RUN.match(line)
+        if m and key:
+            if m[1]:
+                out[key].append((speed, m[1], m[2], float(m[3]), float(m[4]), float(m[5])))
+            else:
+                out[key].append((speed, m[6], m[7], np.nan, np.nan, np.nan))
+    return out
+
+
+def figure_name(cases):
+    present = [k for k, rows in cases.items() if rows]
+    return "theories.png" if len(present) == 2 else f"{present[0]}.png"
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two speeds of each case")
     ap.add_argument("--cases", default="slider,spin", help="slider, spin or both (default)")
+    ap.add_argument("--out", default=str(OUT), help=f"output folder (default {OUT})")
+    ap.add_argument(
+        "--replot",
+        nargs="+",
+        metavar="FILE",
+        help="draw the figure from reports or logs of earlier runs (report*.md, its printed "
+        "log) instead of running; writes theories.png, slider.png or spin.png to --out",
+    )
     args = ap.parse_args()
+    out = Path(args.out)
+    if args.replot:
+        cases = {"slider": [], "spin": []}
+        for f in args.replot:
+            for k, rows in read_rows(f).items():
+                cases[k] += rows
+        print(f"wrote {figure(cases, out / figure_name(cases))}")
+        return
     cases = args.cases.split(",")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     sc = load_case("cases/slider_crank.py")
@@ -168,8 +313,9 @@ def main():
         spin = study(
             sp, "tip_transverse", rates, "spin_rate", lambda s: {}, SPIN_REFERENCE, SPIN_RUNS
         )
-    OUT.mkdir(parents=True, exist_ok=True)
-    figure(slider, spin, OUT / ("theories.png" if len(cases) == 2 else f"{cases[0]}.png"))
+    out.mkdir(parents=True, exist_ok=True)
+    ran = {"slider": slider, "spin": spin}
+    figure(ran, out / figure_name(ran))
     text = [
         "# Which beam theory when (benchmarks/theory_study.py)",
         "",
@@ -187,8 +333,8 @@ def main():
         "",
     ]
     name = "report.md" if len(cases) == 2 else f"report_{cases[0]}.md"
-    (OUT / name).write_text("\n".join(text))
-    print((OUT / name).read_text())
+    (out / name).write_text("\n".join(text))
+    print((out / name).read_text())
 
 
 if __name__ == "__main__":

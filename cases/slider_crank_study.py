@@ -130,34 +130,30 @@ def _curve(beam, u, n=20):
 
 
 def mode_figures(beam, out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Figs. 4-5: the attachment (constraint) mode and the residual one, with N1."""
+    from flexdae.studies import plots
 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for fig_no, kind in ((4, "A"), (5, "C")):
         plain = fd.mode_set(beam, f"1{kind}")
         resid = fd.mode_set(beam, f"1N1{kind}")
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        for ms, col, lab in ((plain, 0, plain.labels[0]), (resid, 1, resid.labels[1])):
-            u = ms.Psi[:, col] / np.abs(ms.Psi[1::3, col]).max()
-            x, v = _curve(beam, u)
-            ax.plot(x, v, label=lab)
-        x, v = _curve(beam, resid.Psi[:, 0] / np.abs(resid.Psi[1::3, 0]).max())
-        ax.plot(x, v, "k:", label="N1 (first normal mode)")
         name = "attachment" if kind == "A" else "constraint"
-        ax.set_title(f"Fig. {fig_no}: {name} vs residual {name} mode (DOF 2y)")
-        ax.set_xlabel("x along the rod [m]")
-        ax.set_ylabel("transverse shape (normalised)")
-        ax.grid(alpha=0.3)
-        ax.legend()
-        p = out / f"fig{fig_no}_{name}_modes.png"
-        fig.tight_layout()
-        fig.savefig(p, dpi=120)
-        plt.close(fig)
-        paths.append(p)
+        with plots.styled():
+            fig, ax = plots.figure(figsize=(6.4, 3.8), squeeze=True)
+            for k, (ms, col, lab) in enumerate(
+                ((plain, 0, plain.labels[0]), (resid, 1, resid.labels[1]))
+            ):
+                u = ms.Psi[:, col] / np.abs(ms.Psi[1::3, col]).max()
+                x, v = _curve(beam, u)
+                ax.plot(x, v, color=plots.color(k), linestyle=("-", "--")[k], label=lab)
+            x, v = _curve(beam, resid.Psi[:, 0] / np.abs(resid.Psi[1::3, 0]).max())
+            ax.plot(x, v, color=plots.NEUTRAL, linestyle=":", label="N1 (first normal mode)")
+            ax.set_title(f"Fig. {fig_no}: {name} vs residual {name} mode (DOF 2y)")
+            ax.set_xlabel("x along the rod [m]")
+            ax.set_ylabel("transverse shape (normalised) [-]")
+            ax.legend()
+        paths.append(plots.save(fig, out / f"fig{fig_no}_{name}_modes.png"))
     return paths
 
 

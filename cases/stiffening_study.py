@@ -280,30 +280,50 @@ def report(mesh, modal, speeds, *, total_wall: float | None = None) -> str:
 
 
 def figure(path: Path, speeds, history=None) -> Path:
-    """Peaks against speed and, if given, the 2400 rpm histories (PNG)."""
-    import matplotlib
+    """Peaks against speed and, if given, the 2400 rpm histories (PNG); line style
+    per beam theory (linear dotted, von Karman dashed), flexdae's figure style."""
+    from flexdae.studies import plots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2 if history else 1, figsize=(11 if history else 6, 4))
-    axes = np.atleast_1d(axes)
-    rpm = [r["rpm"] for r in speeds]
-    axes[0].plot(rpm, [r["linear"]["mid_peak"] * 1e3 for r in speeds], "o-", label="linear")
-    axes[0].plot(rpm, [r["stiffened"]["mid_peak"] * 1e3 for r in speeds], "s-", label="stiffened")
-    axes[0].set(xlabel="crank speed [rpm]", ylabel="peak mid-span deflection [mm]", yscale="log")
-    axes[0].legend()
-    axes[0].grid(alpha=0.3)
-    if history:
-        for lab, (t, y) in history.items():
-            axes[1].plot(t * 1e3, y * 1e3, label=lab)
-        axes[1].set(xlabel="t [ms]", ylabel="mid-span local deflection [mm]", title="2400 rpm")
-        axes[1].legend()
-        axes[1].grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    kinds = (
+        ("linear", "linear", "linear", 0, "o"),
+        ("stiffened", "von-karman", "von Karman", 1, "s"),
+    )
+    with plots.styled():
+        fig, axes = plots.figure(
+            1, 2 if history else 1, figsize=(11 if history else 6, 4.2), squeeze=False
+        )
+        axes = axes[0]
+        rpm = [r["rpm"] for r in speeds]
+        for key, theory, name, c, mk in kinds:
+            axes[0].plot(
+                rpm,
+                [r[key]["mid_peak"] * 1e3 for r in speeds],
+                marker=mk,
+                color=plots.color(c),
+                linestyle=plots.linestyle(theory),
+                label=name,
+            )
+        axes[0].set(
+            xlabel="crank speed [rpm]", ylabel="peak mid-span deflection [mm]", yscale="log"
+        )
+        plots.log_axes(axes[0], x=False)
+        axes[0].set_title("peak over one revolution")
+        axes[0].legend()
+        if history:
+            for key, theory, name, c, _ in kinds:
+                if key in history:
+                    t, y = history[key]
+                    axes[1].plot(
+                        t * 1e3,
+                        y * 1e3,
+                        color=plots.color(c),
+                        linestyle=plots.linestyle(theory),
+                        label=name,
+                    )
+            axes[1].set(xlabel="t [ms]", ylabel="mid-span local deflection [mm]")
+            axes[1].set_title("2400 rpm")
+            axes[1].legend()
+    return plots.save(fig, path)
 
 
 def run_study(out: Path, *, quick: bool = False, echo=print) -> dict:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -254,5 +255,84 @@ def _benchmark(name):
         f"bench_{name}", ROOT / "benchmarks" / f"{name}.py"
     )
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up there
     spec.loader.exec_module(mod)
     return mod
+
+
+def _clean(caplog):
+    """What ``plots.save`` logged about the figures it wrote (nothing for a good figure)."""
+    return [r.getMessage() for r in caplog.records if r.name == "flexdae.studies.plots"]
+
+
+def test_peer_comparison_figure(tmp_path, caplog):
+    """bench_peer's figure from its table in docs/theories/bench_peer.txt (each row
+    once although the file prints the table twice): the peer's two meshes beside
+    flexdae's settings, error against time on log-log axes."""
+    bench = _benchmark("bench_peer")
+    rows = bench.read_table(DOCS / "theories" / "bench_peer.txt")
+    assert len(rows) == 2 + len(bench.FLEXDAE_RUNS)
+    assert rows[1][:3] == ("peer: Exudyn ANCF cable 8, h = 1e-5", pytest.approx(0.0028), 0.47)
+    path = bench.figure(rows, tmp_path / "bench_peer.png")
+    assert path.stat().st_size > 20_000
+    assert _clean(caplog) == []
+
+
+def test_which_theory_figures(tmp_path, caplog):
+    """theory_study's figure from the slider-crank's log and the spin-up's report
+    (docs/theories): one panel per case that has rows -- the old spin.png drew an
+    empty slider-crank panel."""
+    bench = _benchmark("theory_study")
+    slider = bench.read_rows(DOCS / "theories" / "slider_log.txt")
+    spin = bench.read_rows(DOCS / "theories" / "report_spin.md")
+    assert len(slider["slider"]) == 4 * 6 and not slider["spin"]
+    assert len(spin["spin"]) == 5 * 5 and not spin["slider"]
+    assert spin["spin"][0][1:4] == ("linear 3N + axial", "reached_t_end", pytest.approx(0.238))
+    assert bench.theory_and_basis("von Karman Nodal 8") == ("von-karman", "Nodal 8 lumped")
+    both = {"slider": slider["slider"], "spin": spin["spin"]}
+    assert bench.figure_name(both) == "theories.png"
+    assert bench.figure_name(spin) == "spin.png"
+    for cases in (both, spin):
+        bench.figure(cases, tmp_path / bench.figure_name(cases))
+    assert _clean(caplog) == []
+
+
+def test_scaling_figures(tmp_path, caplog):
+    """The scaling benchmarks' figures from their tables in docs/: cost per step
+    against the size, log-log, with the linear cost."""
+    exact = _benchmark("bench_scaling_exact")
+    rows = exact.read_table(DOCS / "theories" / "bench_scaling_exact.txt")
+    assert len(rows) == 8 and rows[-1][:2] == (128, 804) and rows[-1][7] == 355.0
+    exact.figure(rows, tmp_path / "exact.png")
+    mesh = _benchmark("bench_mesh_scaling")
+    rows = mesh.read_table(DOCS / "mesh" / "bench_mesh_scaling.txt")
+    assert [r[1] for r in rows] == [170, 330, 650, 1290, 2570]
+    assert math.isnan(rows[-1][6])  # the 2567-coordinate Nodal body was not run
+    mesh.figure(rows, tmp_path / "mesh.png")
+    sc = _benchmark("bench_slider_crank")
+    m, k, _ = sc.read_scaling(DOCS / "benchmarks" / "bench_slider_crank.txt")
+    assert sorted(m) == [4, 8, 16, 32, 64, 128] and sorted(k) == list(range(1, 17))
+    assert m[128][0] == pytest.approx(0.569e-3)
+    sc.scaling_figure(m, k, "scaling", tmp_path / "scaling.png")
+    assert _clean(caplog) == []
+
+
+def test_case_study_figures(tmp_path, caplog):
+    """The paper's Figs. 4-5 (mode shapes) and the stiffening study's figure."""
+    from cases import slider_crank as sc
+    from cases import slider_crank_study, stiffening_study
+
+    paths = slider_crank_study.mode_figures(sc.build().body("rod").beam, tmp_path)
+    assert [p.name for p in paths] == ["fig4_attachment_modes.png", "fig5_constraint_modes.png"]
+    speeds = [
+        {
+            "rpm": r,
+            "linear": {"mid_peak": 1e-4 * r / 300},
+            "stiffened": {"mid_peak": 9e-5 * r / 300},
+        }
+        for r in (300, 1200, 2400)
+    ]
+    t = np.linspace(0, 0.025, 101)
+    history = {"linear": (t, 0.02 * np.sin(250 * t)), "stiffened": (t, 0.01 * np.sin(250 * t))}
+    stiffening_study.figure(tmp_path / "stiffening.png", speeds, history)
+    assert _clean(caplog) == []

@@ -69,6 +69,16 @@ def test_quick_sweep_records_every_point_and_writes_its_outputs(quick):
     assert quick["wall"] < 120  # the CI budget for this command
 
 
+def test_the_heat_map_reads_at_a_glance(quick):
+    """stress.png of the quick sweep: every panel holds data, no label runs into
+    another or off the figure (``plots.check_figure``)."""
+    pytest.importorskip("matplotlib")
+    from flexdae.studies import plots
+
+    fig = plots.draw_heatmap(plots.read_stress(quick["out"]))
+    assert plots.check_figure(fig) == []
+
+
 def test_flexdae_fails_cleanly_at_every_extreme_point(quick):
     """No raw exception, crash or hang: ok, a SolverError, a FlexdaeError before
     integration, or an answer the sweep flags as unbounded."""

@@ -436,3 +436,28 @@ def test_cli(fake, ref_csv, tmp_path, capsys):
     bad = ap.parse_args(["workprecision", fake.__file__, "--coords", "1N"])
     with pytest.raises(InputError, match="no parameter 'coords'"):
         bad.func(bad)
+
+
+def test_the_small_grid_figure_reads_at_a_glance(small):
+    """The figure of a grid that spans less than a decade of time: log-log over
+    whole decades, the reference's own error drawn at its self-convergence, and
+    nothing a reader would stumble on (``plots.check_figure``)."""
+    pytest.importorskip("matplotlib")
+    from flexdae.studies import plots
+
+    ref = small.reference
+    fig = plots.draw_workprecision(
+        small.rows,
+        "mid_y_local",
+        grid_keys=small.grid_keys,
+        floors=ref.self_convergence,
+        floor_rtol=ref.check_rtol,
+        cutoff_hz=small.cutoff_hz,
+    )
+    assert plots.check_figure(fig) == []
+    for ax in fig.axes:
+        assert ax.get_xscale() == ax.get_yscale() == "log"
+        lo, hi = ax.get_xlim()
+        assert math.log10(hi / lo) >= 1 - 1e-9
+    floor = [line for line in fig.axes[0].lines if line.get_label() == "reference's own error"]
+    assert floor[0].get_ydata()[0] == ref.self_convergence["mid_y_local"]["max_rel"]

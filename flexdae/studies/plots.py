@@ -74,6 +74,7 @@ __all__ = [
     "log_axes",
     "place_labels",
     "replot",
+    "rtol_text",
     "save",
     "styled",
     "write_heatmap",
@@ -560,8 +561,12 @@ def _legend_problems(leg, axes, where) -> list[str]:
     for d, label in drawn:
         if any(d == s for s, _ in series):
             continue
+        # a line is keyed when each of its attributes is among its kind's keys (if the
+        # legend has keys of that kind and the line has the attribute: no line style
+        # for markers alone, no marker for plain lines)
         if any_keys and all(
-            not keys[r] or d[i] in keys[r] for i, r in enumerate(("color", "linestyle", "marker"))
+            not keys[r] or (i > 0 and d[i] is None) or d[i] in keys[r]
+            for i, r in enumerate(("color", "linestyle", "marker"))
         ):
             continue
         problems.append(
@@ -646,7 +651,8 @@ def _number(v):
         return v
 
 
-def _rtol_text(tol) -> str:
+def rtol_text(tol) -> str:
+    """``1e-4`` for 1e-4 (whole decades), else ``3e-04``."""
     e = math.log10(tol)
     return f"1e{round(e)}" if abs(e - round(e)) < 1e-9 else f"{tol:.0e}"
 
@@ -731,7 +737,7 @@ def draw_workprecision(
                 ys += y
                 for i in {0, len(x) - 1}:
                     if isinstance(tol[i], float):
-                        ends[ax].append((x[i], y[i], _rtol_text(tol[i]), col))
+                        ends[ax].append((x[i], y[i], rtol_text(tol[i]), col))
             level = floor.get(floor_metric)
             if isinstance(level, float) and math.isfinite(level) and level > 0:
                 ax.axhline(level, color=NEUTRAL, ls=":", lw=1.4, label="reference's own error")
@@ -789,7 +795,7 @@ def draw_workprecision(
                     (
                         key_handle(color=NEUTRAL, linestyle=":", lw=1.4),
                         "reference's own error"
-                        + (f" (its rtol {_rtol_text(floor_rtol)} run)" if floor_rtol else ""),
+                        + (f" (its rtol {rtol_text(floor_rtol)} run)" if floor_rtol else ""),
                         "series",
                     ),
                 ]
