@@ -247,6 +247,7 @@ def test_probe_histories():
     styles = [line.get_linestyle() for line in fig.axes[0].lines]
     assert styles == ["-", "--"]  # a second run is told apart by its style as well
     assert fig.axes[0].get_ylabel() == "mid_y_local [m]"
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["1N1C", "Nodal"]
 
 
 # -- the benchmarks' figures, from the numbers they printed ----------------------------------------
@@ -336,3 +337,20 @@ def test_case_study_figures(tmp_path, caplog):
     history = {"linear": (t, 0.02 * np.sin(250 * t)), "stiffened": (t, 0.01 * np.sin(250 * t))}
     stiffening_study.figure(tmp_path / "stiffening.png", speeds, history)
     assert _clean(caplog) == []
+
+
+def test_flexdae_replot_redraws_a_study_folder(tmp_path):
+    """``flexdae replot DIR --probes ...`` writes the figures of those probes from
+    the folder's CSV and nothing else; an unknown probe or folder is an error."""
+    import shutil
+
+    from flexdae.cli import main
+
+    folder = tmp_path / "wp"
+    shutil.copytree(DOCS / "mesh" / "four_bar_plate", folder)
+    for png in folder.glob("*.png"):
+        png.unlink()
+    assert main(["replot", str(folder), "--probes", "P_y_local"]) == 0
+    assert sorted(p.name for p in folder.glob("*.png")) == ["wp_P_y_local.png"]
+    assert main(["replot", str(folder), "--probes", "nope"]) == 2
+    assert main(["replot", str(tmp_path)]) == 2

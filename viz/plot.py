@@ -83,8 +83,11 @@ def draw_probes(
             unit = units.get(p)
             ax.set_ylabel(f"{p} [{unit}]" if unit else p)
         axes[-1].set_xlabel("t [s]")
-        if len(runs) > 1:
-            axes[0].legend(loc="best")
+        if len(runs) > 1:  # below the plots: inside, it would hide the histories
+            handles, labels = axes[0].get_legend_handles_labels()
+            fig.legend(
+                handles, labels, loc="outside lower center", ncols=min(len(runs), 4), frameon=False
+            )
         if title:
             fig.suptitle(title)
     return fig

@@ -5,6 +5,7 @@
 Examples::
 
     flexdae replot docs/workprecision          # wp_<probe>.png from workprecision.csv/.md
+    flexdae replot docs/mesh/four_bar_plate --probes A_x_local,P_y_local
     flexdae replot docs/stress docs/stress_theories   # stress.png from stress.csv
 """
 
@@ -16,10 +17,12 @@ __all__ = ["add_replot_command", "cmd_replot"]
 
 
 def cmd_replot(args) -> None:
+    from flexdae.cli.common import parse_list
     from flexdae.studies.plots import replot
 
+    probes = parse_list(args.probes) if args.probes else None
     for folder in args.folders:
-        paths = replot(Path(folder))
+        paths = replot(Path(folder), probes)
         print(f"wrote {', '.join(str(p) for p in paths)}")
 
 
@@ -36,4 +39,5 @@ def add_replot_command(subparsers) -> None:
         ),
     )
     r.add_argument("folders", nargs="+", metavar="DIR", help="a study's output folder")
+    r.add_argument("--probes", metavar="LIST", help="work-precision figures of these probes only")
     r.set_defaults(func=cmd_replot)

@@ -657,6 +657,9 @@ def rtol_text(tol) -> str:
     return f"1e{round(e)}" if abs(e - round(e)) < 1e-9 else f"{tol:.0e}"
 
 
+_KEY_NAMES = {"coords": "coordinate set", "elements": "mesh"}
+
+
 def _mesh_text(key, value) -> str:
     return f"{value} elements" if key == "elements" else f"{key} {value}"
 
@@ -753,7 +756,13 @@ def draw_workprecision(
         groups = []
         if colour_key and used["colour"]:
             groups.append(
-                [(key_handle(linestyle="none"), "colour: " + colour_key, "header")]
+                [
+                    (
+                        key_handle(linestyle="none"),
+                        "colour: " + _KEY_NAMES.get(colour_key, colour_key),
+                        "header",
+                    )
+                ]
                 + [
                     (key_handle(color=color(i), linestyle="-"), str(v), "color")
                     for i, v in enumerate(colours)
@@ -762,7 +771,13 @@ def draw_workprecision(
             )
         if marker_keys:
             groups.append(
-                [(key_handle(linestyle="none"), "marker: " + ", ".join(marker_keys), "header")]
+                [
+                    (
+                        key_handle(linestyle="none"),
+                        "marker: " + ", ".join(_KEY_NAMES.get(k, k) for k in marker_keys),
+                        "header",
+                    )
+                ]
                 + [
                     (
                         key_handle(
@@ -1038,17 +1053,26 @@ def read_stress(folder) -> list[dict]:
 
 
 # -- redrawing from a study's files ---------------------------------------------------------------
-def replot(folder) -> list[Path]:
+def replot(folder, probes: Sequence[str] | None = None) -> list[Path]:
     """Redraw the figures of a study folder from the files the study wrote.
 
-    ``workprecision.csv`` (with ``workprecision.md``): the ``wp_<probe>.png``;
-    ``stress.csv``: ``stress.png``. The numbers are the study's; only the
-    drawing is redone (for a figure style newer than the run).
+    ``workprecision.csv`` (with ``workprecision.md``): the ``wp_<probe>.png``
+    (of ``probes`` only, if given); ``stress.csv``: ``stress.png``. The numbers
+    are the study's; only the drawing is redone (for a figure style newer than
+    the run).
     """
     folder = Path(folder)
     paths = []
     if (folder / "workprecision.csv").exists():
         d = read_workprecision(folder)
+        if probes:
+            unknown = [p for p in probes if p not in d["probes"]]
+            if unknown:
+                raise InputError(
+                    f"{folder}: no probe {unknown[0]!r} in workprecision.csv (it has "
+                    f"{', '.join(d['probes'])})"
+                )
+            d["probes"] = [p for p in d["probes"] if p in probes]
         paths += _write_wp(
             d["rows"],
             d["probes"],
