@@ -199,7 +199,7 @@ def describe(name):
         n = int(re.search(r"cable (\d+)", name)[1])
         return {
             "coordinates": "Exudyn: ANCF cable (peer)",
-            "integrator": f"generalized-alpha, fixed h = {PEER_STEP:g} s",
+            "integrator": "generalized-alpha, fixed h = 1e-5 s",
             "elements": n,
             "rtol": None,
         }
@@ -369,7 +369,7 @@ def main():
         for n in (4, 8):
             rows.append(
                 summary(
-                    f"peer: Exudyn ANCF cable {n}, h = {PEER_STEP:g}",
+                    f"peer: Exudyn ANCF cable {n}, h = 1e-5",
                     peer(args.peer_python, n, PEER_STEP, args.repeat, ref),
                 )
             )

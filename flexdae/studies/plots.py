@@ -744,7 +744,7 @@ def draw_workprecision(
             level = floor.get(floor_metric)
             if isinstance(level, float) and math.isfinite(level) and level > 0:
                 ax.axhline(level, color=NEUTRAL, ls=":", lw=1.4, label="reference's own error")
-                ys.append(level)
+                ys.append(level / 2)  # room below the level: it is no axis line
             ax.set_title(what.format(cutoff=cutoff_hz))
             ax.set_xlabel("IDA integration time [s]")
         axes[0].set_ylabel(f"max |error| / max |reference| of {probe}")
