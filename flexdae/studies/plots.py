@@ -185,8 +185,7 @@ def save(fig, path, *, dpi: int | None = None) -> Path:
     """Write ``fig``; what ``check_figure`` finds is logged as warnings."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.canvas.draw()
-    for problem in check_figure(fig):
+    for problem in check_figure(fig):  # (it draws the figure)
         logger.warning("%s: %s", path.name, problem)
     fig.savefig(path, dpi=dpi or STYLE["savefig.dpi"])
     return path
@@ -213,7 +212,13 @@ def decade_limits(values, *, pad: bool = True) -> tuple[float, float]:
 def log_axes(ax, *, x=True, y=True) -> None:
     """Logarithmic axes with labelled decades (and 2, 5 between them on an axis
     that spans at most two decades), unlabelled minor ticks."""
-    from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation, LogLocator, NullFormatter
+    from matplotlib.ticker import (
+        FuncFormatter,
+        LogFormatterSciNotation,
+        LogLocator,
+        NullFormatter,
+        NullLocator,
+    )
 
     for on, axis, setter in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
         if not on:
@@ -227,7 +232,12 @@ def log_axes(ax, *, x=True, y=True) -> None:
         else:
             axis.set_major_locator(LogLocator(base=10, numticks=12))
             axis.set_major_formatter(LogFormatterSciNotation())
-        axis.set_minor_locator(LogLocator(base=10, subs=np.arange(2, 10), numticks=12))
+        # minor ticks where they help to read values (a few decades); over more, their
+        # layout is most of a figure's drawing time and the grid of decades reads well
+        if span <= 4.01:
+            axis.set_minor_locator(LogLocator(base=10, subs=np.arange(2, 10), numticks=12))
+        else:
+            axis.set_minor_locator(NullLocator())
         axis.set_minor_formatter(NullFormatter())
 
 
