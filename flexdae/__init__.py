@@ -29,6 +29,7 @@ from flexdae.mbs.forces import Gravity, PointForce, SpringDamper, Torque, Torsio
 from flexdae.mbs.model import Model
 from flexdae.modes.sets import ModeSet, craig_bampton, mode_set
 from flexdae.modes.stiffening import THEORIES as BEAM_THEORIES
+from flexdae.post.joints import joint_coordinates
 from flexdae.post.results import Results, Status
 from flexdae.solve import ida as _ida
 
@@ -79,6 +80,7 @@ __all__ = [
     "Torque",
     "TorsionalSpringDamper",
     "Weld",
+    "joint_coordinates",
     "craig_bampton",
     "mode_set",
     "read_mesh",
