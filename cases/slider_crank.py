@@ -285,10 +285,15 @@ def probes(results: fd.Results) -> dict:
     }
 
 
-def run(progress=None, **params) -> fd.Results:
-    """Build and simulate with the solver parameters taken from ``params``."""
+def run(progress=None, simulate_options=None, **params) -> fd.Results:
+    """Build and simulate with the solver parameters taken from ``params``.
+
+    ``simulate_options``: further options of ``fd.simulate`` (``save``, ``on_flush``,
+    ``initial`` to resume a run; ``flexdae run --out`` gives them), over the
+    parameters'."""
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
-    return fd.simulate(build(**p), p["t_end"], progress=progress, **fd.scene.solver_options(p))
+    options = fd.scene.solver_options(p, simulate_options)
+    return fd.simulate(build(**p), p["t_end"], progress=progress, **options)
 
 
 # -- what the studies need -------------------------------------------------------

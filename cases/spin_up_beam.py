@@ -413,17 +413,21 @@ def axial_stretch(u: np.ndarray, beam_theory: str) -> np.ndarray:
     return N.sum(axis=-1) * beam.element_length / (YOUNGS_MODULUS * AREA)
 
 
-def run(progress=None, **params) -> fd.Results:
+def run(progress=None, simulate_options=None, **params) -> fd.Results:
     """Build and simulate with the solver parameters taken from ``params``.
 
     The results (also the partial ones of a ``SolverError``) record the beam's
     theory (``Results.with_beam_theories``), which ``probes`` needs.
+    ``simulate_options``: further options of ``fd.simulate`` (``save``, ``on_flush``,
+    ``initial`` to resume a run; ``flexdae run --out`` gives them), over the
+    parameters'.
     """
     p = fd.scene.resolve(PARAMETERS, params, "spin_up_beam")
     model = build(**p)
     theory = {b.name: b.beam_theory for b in model.bodies if isinstance(b, fd.FlexibleBody)}
+    options = fd.scene.solver_options(p, simulate_options)
     try:
-        res = fd.simulate(model, p["t_end"], progress=progress, **fd.scene.solver_options(p))
+        res = fd.simulate(model, p["t_end"], progress=progress, **options)
     except fd.SolverError as err:
         if err.results is not None:
             err.results = err.results.with_beam_theories(theory)

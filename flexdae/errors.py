@@ -57,6 +57,36 @@ class SolverError(FlexdaeError):
         self.t = t
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by SIGINT or SIGTERM (``simulate``, ``throw=True``).
+
+    A ``KeyboardInterrupt``, not a ``FlexdaeError``: ``except Exception`` does not
+    swallow it (a study or a user's loop stops as on any Ctrl-C), while
+    ``except KeyboardInterrupt`` or ``except RunInterrupted`` catches it with the
+    partial results.
+
+    Attributes
+    ----------
+    results : flexdae.results.Results or None
+        The results up to the last output time reached (status INTERRUPTED).
+    t : float
+        The last output time reached [s].
+    signal : str
+        The signal's name, ``"SIGINT"`` or ``"SIGTERM"``.
+    """
+
+    def __init__(self, message: str, *, results=None, t: float = float("nan"), signal: str = ""):
+        super().__init__(message)
+        self.results = results
+        self.t = t
+        self.signal = signal
+
+
+class OutputError(FlexdaeError):
+    """An output location that cannot be created or written, or lacks the free space
+    the run's outputs need. The message names the path."""
+
+
 class ResultsFileError(FlexdaeError):
     """A results file that cannot be read (``Results.load``).
 

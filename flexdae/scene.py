@@ -112,8 +112,9 @@ SOLVER_PARAMETERS = (
 )
 
 
-def solver_options(p: dict) -> dict:
+def solver_options(p: dict, more: Mapping | None = None) -> dict:
     """The ``simulate`` options among a case's resolved parameters ``p`` (those of
     ``SOLVER_PARAMETERS`` the case declares), so a case's ``run`` is
-    ``simulate(build(**p), p["t_end"], **solver_options(p))``."""
-    return {k: p[k] for k in SOLVER_PARAMETERS if k in p}
+    ``simulate(build(**p), p["t_end"], **solver_options(p))``; ``more`` (options
+    such as ``save`` or a resumed run's ``initial``) overrides them."""
+    return {**{k: p[k] for k in SOLVER_PARAMETERS if k in p}, **dict(more or {})}

@@ -148,7 +148,7 @@ def test_a_newer_schema_version_names_it_and_the_supported_ones(saved, version):
 def test_an_unknown_older_schema_version(saved, version):
     with h5py.File(saved, "a") as h:
         h.attrs["schema_version"] = version
-    e = load_error(saved, f"schema version {version}", "reads version 1")
+    e = load_error(saved, f"schema version {version}", "reads versions 1, 2")
     assert "newer" not in str(e)
 
 

@@ -52,6 +52,11 @@ EXPECTED_DEFAULTS = {
     "divergence_bound": 0.5,
     "progress": None,
     "throw": True,
+    "save": None,
+    "flush_interval": 10.0,
+    "flush_outputs": None,
+    "on_flush": None,
+    "memory_limit": None,
 }
 
 

@@ -44,6 +44,8 @@ on the shared 2-core machine):
   elements: 4 axial DOFs for 7 axial shapes).
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -177,12 +179,19 @@ def test_exact_spin_up_at_10_rad_s_stretches_the_axis_without_the_false_shorteni
 
 
 def test_probes_need_the_recorded_theory():
-    """Results of fd.simulate called directly do not record the theory: the probe
-    says how to give it instead of guessing."""
-    res = fd.simulate(sb.build(spin_rate=1.0), 0.05, dt_out=0.01)
+    """Results of fd.simulate record each flexible body's theory (so does a results
+    file written as the run goes); results without it (files written before it was
+    recorded) make the probe say how to give it instead of guessing."""
+    model = sb.build(spin_rate=1.0)
+    res = fd.simulate(model, 0.05, dt_out=0.01)
+    assert res.bodies["beam"].beam_theory == model.bodies[0].beam_theory
+    bare = dataclasses.replace(
+        res,
+        bodies={**res.bodies, "beam": dataclasses.replace(res.bodies["beam"], beam_theory=None)},
+    )
     with pytest.raises(fd.InputError, match="with_beam_theories"):
-        sb.probes(res)
-    pr = sb.probes(res.with_beam_theories({"beam": "von-karman"}))
+        sb.probes(bare)
+    pr = sb.probes(bare.with_beam_theories({"beam": "von-karman"}))
     assert pr["axial_stretch"].shape == res.t.shape
     with pytest.raises(fd.InputError, match="beam theory"):
         res.with_beam_theories({"beam": "exakt"})

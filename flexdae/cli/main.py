@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from flexdae.cli.mesh import add_mesh_command
@@ -11,7 +12,8 @@ from flexdae.cli.stress import add_stress_command
 from flexdae.cli.study import add_study_commands
 from flexdae.cli.viz import add_export_commands
 from flexdae.cli.workprecision import add_workprecision_command
-from flexdae.errors import FlexdaeError
+from flexdae.errors import FlexdaeError, RunInterrupted
+from flexdae.solve import interrupts
 
 __all__ = ["build_parser", "main"]
 
@@ -34,13 +36,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run a command; its exit status: 0, 2 for a flexdae error, 130 / 143 when SIGINT /
+    SIGTERM stopped it (one line on stderr, no traceback; ``flexdae.solve.interrupts``)."""
     args = build_parser().parse_args(argv)
     try:
-        args.func(args)
+        with interrupts.sigterm_raises():
+            rc = args.func(args)
     except FlexdaeError as e:
         print(f"flexdae: error: {e}", file=sys.stderr)
         return 2
-    return 0
+    except (KeyboardInterrupt, interrupts.SignalExit) as e:
+        if isinstance(e, RunInterrupted) and e.signal:
+            signum = signal.Signals[e.signal]
+        else:
+            signum = getattr(e, "signum", signal.SIGINT)
+        print(f"flexdae: {_stopped(e, signum)}", file=sys.stderr)
+        return interrupts.exit_code(signum)
+    return rc if isinstance(rc, int) else 0
+
+
+def _stopped(exc: BaseException, signum: int) -> str:
+    """The one line of a command ended by a signal."""
+    if isinstance(exc, RunInterrupted):
+        return str(exc).removeprefix("simulate: ")
+    name = signal.Signals(signum).name
+    return f"stopped by {name} (aborted: files in progress keep their last flush)"
 
 
 if __name__ == "__main__":

@@ -30,6 +30,25 @@ HDF5 schema (``Results.save``; h5py)::
     /drift/position, /drift/velocity  (T,) max |Phi|, max |Phi_q v + Phi_t|
     /energy/kinetic, strain, potential (T,) [J]
 
+Every array of length T above is a time series: chunked and resizable
+(``maxshape`` None along T), so that a run can append its outputs as it goes.
+
+Files written as a run goes (``ResultsWriter``; ``simulate(..., save=path)``,
+``flexdae run --out``). The root attributes ``complete`` (bool) and ``rows``
+(int) say what a file holds: while the run is going ``complete`` is false and
+only the first ``rows`` rows of every time series are valid (the datasets may
+be longer: a row is counted once it and the file's metadata are flushed to
+disk), ``status`` is ``interrupted`` and ``message`` says the file is in
+progress. Each append flushes the file (HDF5 ``H5Fflush``, then ``fsync``),
+so a process killed at any moment (kill -9, out of memory) leaves a file that
+opens and holds every output up to its last flush; ``load`` reads it as
+INTERRUPTED results. When the run ends, whatever its status, the writer cuts
+the time series to ``rows``, writes the status, message, statistics and
+options, and sets ``complete``: true means every output the run computed is
+in the file (``status`` says whether it reached t_end). ``segments`` (JSON, a
+list of ``{t_start, t_reached, status, steps, wall_time}``) records each run
+that wrote the file: more than one when a run was resumed into it.
+
 Files written before ``status`` existed are loaded with the status their
 ``success`` attribute implies (REACHED_T_END or SOLVER_FAILURE).
 
@@ -40,11 +59,16 @@ and raises ``ResultsFileError`` for any other (a newer flexdae's file says so):
 =======  ====================================================================
 version  contents
 =======  ====================================================================
-1        The layout above. ``status`` may be absent (files older than it;
-         see above). Files written before ``schema_version`` existed have
-         this same layout and no attribute: a missing ``schema_version`` is
-         read as version 1, and the layout is then checked like any version
-         1 file (a required dataset or attribute missing is an error).
+1        The layout above without ``complete`` and ``rows``: every row of
+         every time series is valid. ``status`` may be absent (files older
+         than it; see above). Files written before ``schema_version``
+         existed have this same layout and no attribute: a missing
+         ``schema_version`` is read as version 1, and the layout is then
+         checked like any version 1 file (a required dataset or attribute
+         missing is an error).
+2        Version 1 plus ``complete``, ``rows`` and ``segments``: only the
+         first ``rows`` rows are valid (a reader of version 1 would read a
+         file in progress wrongly, hence the new version).
 =======  ====================================================================
 
 A new version is needed when a reader of the old one would misread the file
@@ -62,6 +86,7 @@ from __future__ import annotations
 
 import enum
 import json
+import math
 import os
 from dataclasses import dataclass, field, replace
 
@@ -69,10 +94,10 @@ import numpy as np
 
 from flexdae.errors import InputError, ModelError, ResultsFileError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 """The ``schema_version`` that ``Results.save`` writes (table in the module docstring)."""
 
-SUPPORTED_SCHEMA_VERSIONS = (1,)
+SUPPORTED_SCHEMA_VERSIONS = (1, 2)
 """The schema versions ``Results.load`` reads."""
 
 
@@ -88,12 +113,17 @@ class Status(enum.StrEnum):
     CALLBACK_ERROR
         An exception was raised while evaluating the model (a force law, a
         motion) or in the progress callback.
+    INTERRUPTED
+        SIGINT or SIGTERM stopped the run (``flexdae.solve.interrupts``); also
+        the status of a file whose run is still going or was killed
+        (``complete`` false in the module docstring).
     """
 
     REACHED_T_END = "reached_t_end"
     SOLVER_FAILURE = "solver_failure"
     DIVERGED = "diverged"
     CALLBACK_ERROR = "callback_error"
+    INTERRUPTED = "interrupted"
 
 
 def _frozen(a):
@@ -434,58 +464,55 @@ class Results:
 
     # -- files --------------------------------------------------------------------
     def save(self, path) -> None:
-        """Write the schema in the module docstring to an HDF5 file."""
-        import h5py
+        """Write the schema in the module docstring to an HDF5 file (complete)."""
+        writer = ResultsWriter.create(path, self)
+        try:
+            writer.append(self)
+            writer.finish(self)
+        finally:
+            writer.close()
 
-        from flexdae import __version__
+    @classmethod
+    def concatenate(cls, parts) -> Results:
+        """One Results of consecutive runs of a model, e.g. a run and its resumption.
 
-        with h5py.File(path, "w") as h:
-            h.attrs["schema_version"] = SCHEMA_VERSION
-            h.attrs["status"] = self.status.value
-            h.attrs["success"] = self.success
-            h.attrs["message"] = self.message
-            h.attrs["formulation"] = self.formulation
-            h.attrs["flexdae_version"] = __version__
-            h.attrs["options"] = json.dumps(self.options, default=str)
-            h.attrs["stats"] = json.dumps(self.stats, default=float)
-            for k in ("t", "q", "v", "a", "lam"):
-                h[k] = getattr(self, k)
-            if self.mu is not None:
-                h["mu"] = self.mu
-            lay = h.create_group("layout")
-            lay.attrs["coord_names"] = json.dumps(list(self.coord_names))
-            lay.attrs["row_names"] = json.dumps(list(self.row_names))
-            gb = h.create_group("bodies")
-            for name, b in self.bodies.items():
-                g = gb.create_group(name)
-                g.attrs["slice"] = (b.slice.start, b.slice.stop)
-                g.attrs["kind"] = b.kind
-                g.attrs["labels"] = json.dumps(list(b.labels))
-                if b.beam_theory is not None:
-                    g.attrs["beam_theory"] = b.beam_theory
-                if b.Psi is not None:
-                    g["Psi"] = b.Psi
-                    g["x0"] = b.x0
-                if b.node_dofs != 3:
-                    g.attrs["node_dofs"] = b.node_dofs
-                for key in ("y0", "cells"):
-                    if getattr(b, key) is not None:
-                        g[key] = getattr(b, key)
-                if b.cell_type is not None:
-                    g.attrs["cell_type"] = b.cell_type
-            gj = h.create_group("joints")
-            for name, j in self.joints.items():
-                g = gj.create_group(name)
-                g.attrs["slice"] = (j["slice"].start, j["slice"].stop)
-                g.attrs["bodies"] = json.dumps(list(j["bodies"]))
-                for bname, fm in j["bodies"].items():
-                    gg = g.create_group(bname)
-                    gg["force"] = fm["force"]
-                    gg["moment"] = fm["moment"]
-            for grp in ("drift", "energy"):
-                g = h.create_group(grp)
-                for k, val in getattr(self, grp).items():
-                    g[k] = val
+        Parameters
+        ----------
+        parts : sequence of Results
+            In time order, each starting where the one before ends (a first row at
+            the previous part's last time, as a resumed run has, is dropped); all
+            of the same model (coordinate and constraint names) and formulation.
+
+        Returns
+        -------
+        Results
+            The rows of all parts; status, message, stats and options of the last.
+        """
+        parts = list(parts)
+        if not parts:
+            raise InputError("Results.concatenate: no results given")
+        first, last = parts[0], parts[-1]
+        keep = [first]
+        for prev, part in zip(parts[:-1], parts[1:]):
+            if (part.coord_names, part.row_names, part.formulation) != (
+                first.coord_names,
+                first.row_names,
+                first.formulation,
+            ):
+                raise InputError(
+                    "Results.concatenate: the parts are not of one model and formulation "
+                    "(coordinate or constraint names, or formulation, differ)"
+                )
+            skip = 1 if part.t.size and prev.t.size and part.t[0] == prev.t[-1] else 0
+            if part.t.size > skip and prev.t.size and part.t[skip] <= prev.t[-1]:
+                raise InputError(
+                    f"Results.concatenate: a part starts at t = {part.t[skip]:g} s, not after "
+                    f"the end of the one before ({prev.t[-1]:g} s)"
+                )
+            keep.append(_rows(part, slice(skip, None)))
+        series = [dict(_series(p)) for p in keep]
+        joined = {k: np.concatenate([s[k] for s in series]) for k in series[0]}
+        return _with_series(last, joined)
 
     @classmethod
     def load(cls, path) -> Results:
@@ -497,48 +524,14 @@ class Results:
             The path does not exist, is not an HDF5 file, is truncated or
             malformed, or has another schema version (module docstring).
         """
-        import h5py
-
-        name = os.fspath(path)
-        if not os.path.exists(name):
-            raise _file_error(name, "does not exist")
-        if os.path.isdir(name):
-            raise _file_error(name, "is a directory, not a results file")
-        try:
-            is_hdf5 = h5py.is_hdf5(name)
-        except OSError as e:
-            raise _file_error(name, f"cannot be read ({e})") from e
-        if not is_hdf5:
-            raise _file_error(
-                name, "is not an HDF5 file (no HDF5 signature); expected a file written by "
-                "Results.save (flexdae run writes results.h5)"
-            )  # fmt: skip
-        try:
-            h = h5py.File(name, "r")
-        except OSError as e:
-            if "truncated" in str(e):
-                problem = (
-                    f"is truncated ({os.path.getsize(name)} bytes; HDF5: {e}): it was cut "
-                    "short while being written or copied; write it again"
-                )
-            else:
-                problem = f"is not a readable HDF5 file ({e})"
-            raise _file_error(name, problem) from e
-        with h:
-            try:
-                return cls._from_h5(_Reader(h, name))
-            except ResultsFileError:
-                raise
-            except (OSError, RuntimeError) as e:  # HDF5 could not read a block
-                raise _file_error(name, f"is corrupt or truncated (HDF5: {e})") from e
-            except (KeyError, ValueError, TypeError) as e:
-                raise _file_error(name, f"is malformed ({type(e).__name__}: {e})") from e
+        return _read(path, cls._from_h5)
 
     @classmethod
     def _from_h5(cls, r: _Reader) -> Results:
         """Results from an open file (version checked first, then each required item)."""
         h = r.h
         r.check_version()
+        r.check_rows()
         bodies = {}
         for name, g in r.group(h, "bodies").items():
             a, b = r.attr(g, "slice")
@@ -563,7 +556,7 @@ class Results:
             per = {}
             for bn in r.json_attr(g, "bodies"):
                 gb = r.group(g, bn)
-                per[bn] = {"force": r.dataset(gb, "force"), "moment": r.dataset(gb, "moment")}
+                per[bn] = {"force": r.series(gb, "force"), "moment": r.series(gb, "moment")}
             joints[name] = {"slice": slice(int(a), int(b)), "bodies": per}
         if "status" in h.attrs:
             raw = str(h.attrs["status"])
@@ -576,14 +569,14 @@ class Results:
         else:  # written before status existed
             ok = bool(r.attr(h, "success"))
             status = Status.REACHED_T_END if ok else Status.SOLVER_FAILURE
-        arrays = {k: r.dataset(h, k) for k in ("t", "q", "v", "a", "lam")}
-        arrays["mu"] = r.dataset(h, "mu") if "mu" in h else None
+        arrays = {k: r.series(h, k) for k in ("t", "q", "v", "a", "lam")}
+        arrays["mu"] = r.series(h, "mu") if "mu" in h else None
         r.check_shapes(arrays)
         lay = r.group(h, "layout")
         drift, energy = r.group(h, "drift"), r.group(h, "energy")
         for g, keys in ((drift, ("position", "velocity")), (energy, _ENERGY_KEYS)):
             for k in keys:
-                r.dataset(g, k)  # required
+                r.series(g, k)  # required
         return cls(
             status=status,
             message=str(r.attr(h, "message")),
@@ -593,8 +586,8 @@ class Results:
             row_names=tuple(r.json_attr(lay, "row_names")),
             bodies=bodies,
             joints=joints,
-            drift={k: r.dataset(drift, k) for k in drift},
-            energy={k: r.dataset(energy, k) for k in energy},
+            drift={k: r.series(drift, k) for k in drift},
+            energy={k: r.series(energy, k) for k in energy},
             stats=r.json_attr(h, "stats"),
             options=r.json_attr(h, "options"),
         )
@@ -611,8 +604,349 @@ class Results:
 _ENERGY_KEYS = ("kinetic", "strain", "potential")
 
 
+def _series(res: Results):
+    """``(path, array)`` of every time series of ``res`` (module docstring), file order."""
+    for k in ("t", "q", "v", "a", "lam"):
+        yield k, getattr(res, k)
+    if res.mu is not None:
+        yield "mu", res.mu
+    for name, j in res.joints.items():
+        for bname, fm in j["bodies"].items():
+            yield f"joints/{name}/{bname}/force", fm["force"]
+            yield f"joints/{name}/{bname}/moment", fm["moment"]
+    for grp in ("drift", "energy"):
+        for k, val in getattr(res, grp).items():
+            yield f"{grp}/{k}", val
+
+
+def _with_series(res: Results, series: dict) -> Results:
+    """``res`` with its time series replaced by ``series`` (paths of ``_series``)."""
+    joints = {
+        name: {
+            "slice": j["slice"],
+            "bodies": {
+                b: {
+                    "force": series[f"joints/{name}/{b}/force"],
+                    "moment": series[f"joints/{name}/{b}/moment"],
+                }
+                for b in j["bodies"]
+            },
+        }
+        for name, j in res.joints.items()
+    }
+    return replace(
+        res,
+        **{k: series[k] for k in ("t", "q", "v", "a", "lam")},
+        mu=series.get("mu"),
+        joints=joints,
+        drift={k: series[f"drift/{k}"] for k in res.drift},
+        energy={k: series[f"energy/{k}"] for k in res.energy},
+    )
+
+
+def _rows(res: Results, rows: slice) -> Results:
+    """The rows ``rows`` of ``res`` (views)."""
+    return _with_series(res, {k: x[rows] for k, x in _series(res)})
+
+
+def _chunk_rows(width: int) -> int:
+    """Rows per HDF5 chunk of a time series of ``width`` numbers per row (~256 kB)."""
+    return int(max(16, min(4096, 32768 // max(width, 1))))
+
+
+class ResultsWriter:
+    """A results file written as the run goes (module docstring, "Files written as a
+    run goes").
+
+    ``create(path, head)`` writes the parts of ``head`` that do not change over time
+    (layout, bodies, joints) and empty time series, marked in progress;
+    ``append(chunk)`` adds the rows of a Results of the same run and flushes the file
+    to disk; ``finish(final)`` cuts the series to the rows written, records
+    ``final``'s status, message, stats and options and marks the file complete;
+    ``close()`` closes it as it is (after an abort: the file keeps its last flush).
+    ``resume(path, after)`` reopens a file to append the rows after time ``after``.
+    """
+
+    def __init__(self, h, path: str):
+        self.h = h
+        self.path = path
+        self.rows = int(h.attrs.get("rows", 0))
+        self.segments = json.loads(h.attrs.get("segments", "[]"))
+
+    @classmethod
+    def create(cls, path, head: Results) -> ResultsWriter:
+        """A new file (an existing one is replaced) for the run of ``head``."""
+        import h5py
+
+        from flexdae import __version__
+
+        name = os.fspath(path)
+        h = h5py.File(name, "w")
+        try:
+            h.attrs["schema_version"] = SCHEMA_VERSION
+            h.attrs["formulation"] = head.formulation
+            h.attrs["flexdae_version"] = __version__
+            h.attrs["options"] = json.dumps(head.options, default=str)
+            h.attrs["stats"] = json.dumps(head.stats, default=float)
+            for key, x in _series(head):
+                shape = (0, *x.shape[1:])
+                width = int(np.prod(x.shape[1:], dtype=int))
+                h.create_dataset(
+                    key,
+                    shape=shape,
+                    maxshape=(None, *x.shape[1:]),
+                    chunks=(_chunk_rows(width), *x.shape[1:]),
+                    dtype="f8",
+                )
+            lay = h.require_group("layout")
+            lay.attrs["coord_names"] = json.dumps(list(head.coord_names))
+            lay.attrs["row_names"] = json.dumps(list(head.row_names))
+            gb = h.create_group("bodies")
+            for bname, b in head.bodies.items():
+                g = gb.create_group(bname)
+                g.attrs["slice"] = (b.slice.start, b.slice.stop)
+                g.attrs["kind"] = b.kind
+                g.attrs["labels"] = json.dumps(list(b.labels))
+                if b.beam_theory is not None:
+                    g.attrs["beam_theory"] = b.beam_theory
+                if b.Psi is not None:
+                    g["Psi"] = b.Psi
+                    g["x0"] = b.x0
+                if b.node_dofs != 3:
+                    g.attrs["node_dofs"] = b.node_dofs
+                for key in ("y0", "cells"):
+                    if getattr(b, key) is not None:
+                        g[key] = getattr(b, key)
+                if b.cell_type is not None:
+                    g.attrs["cell_type"] = b.cell_type
+            gj = h.require_group("joints")
+            for jname, j in head.joints.items():
+                g = gj.require_group(jname)
+                g.attrs["slice"] = (j["slice"].start, j["slice"].stop)
+                g.attrs["bodies"] = json.dumps(list(j["bodies"]))
+            for grp in ("drift", "energy"):
+                h.require_group(grp)
+            writer = cls(h, name)
+            writer._mark_running(float(head.t[0]) if head.t.size else math.nan)
+            return writer
+        except BaseException:
+            h.close()
+            raise
+
+    @classmethod
+    def resume(cls, path, after: float, head: Results) -> ResultsWriter:
+        """Reopen ``path`` to append the rows after time ``after`` [s].
+
+        The file must be of the run of ``head`` (same coordinates, constraints and
+        formulation) and hold a row at ``after``; rows after it (a killed run's
+        datasets past ``rows``, or outputs beyond the resumed state) are dropped.
+
+        Raises
+        ------
+        ResultsFileError
+            The file cannot be read, is of another model, or has no row at ``after``.
+        """
+        import h5py
+
+        back = _Peeked(**peek(path))  # checks the file; its t is cut to the valid rows
+        name = os.fspath(path)
+        if (back.coord_names, back.row_names, back.formulation) != (
+            head.coord_names,
+            head.row_names,
+            head.formulation,
+        ):
+            raise _file_error(
+                name,
+                "is of another model or formulation than the resumed run (coordinate or "
+                "constraint names, or formulation, differ): resume into a new file",
+            )
+        hits = np.flatnonzero(back.t == after)
+        if hits.size != 1:
+            raise _file_error(
+                name,
+                f"has no output at t = {after!r} s, where the run resumes (its outputs end "
+                f"at t = {back.t[-1]:.9g} s)",
+            )
+        rows = int(hits[0]) + 1
+        h = h5py.File(name, "r+")
+        try:
+            writer = cls(h, name)
+            writer.rows = rows
+            writer._mark_running(after)
+            return writer
+        except BaseException:
+            h.close()
+            raise
+
+    def _mark_running(self, t_start: float) -> None:
+        h = self.h
+        h.attrs["schema_version"] = SCHEMA_VERSION
+        h.attrs["complete"] = False
+        h.attrs["rows"] = self.rows
+        h.attrs["status"] = Status.INTERRUPTED.value
+        h.attrs["success"] = False
+        self.segments.append({"t_start": t_start, "status": "running"})
+        h.attrs["segments"] = json.dumps(self.segments, default=float)
+        self._set_message()
+        self.flush()
+
+    def _set_message(self) -> None:
+        t = self.h["t"]
+        last = float(t[self.rows - 1]) if self.rows else math.nan
+        self.h.attrs["message"] = (
+            f"incomplete: {self.rows} outputs to t = {last:.9g} s, written by a run that is "
+            "still going or was killed (the file holds the outputs to its last flush)"
+        )
+
+    def append(self, chunk: Results) -> None:
+        """Add the rows of ``chunk`` (after those written) and flush the file to disk."""
+        n = chunk.t.size
+        if not n:
+            return
+        h = self.h
+        for key, x in _series(chunk):
+            ds = h[key]
+            if ds.shape[0] < self.rows + n:
+                ds.resize(self.rows + n, axis=0)
+            ds[self.rows : self.rows + n] = x
+        self.rows += n
+        h.attrs["rows"] = self.rows
+        self._set_message()
+        self.flush()
+
+    def flush(self) -> None:
+        """HDF5's flush, then the operating system's (fsync), so a crash keeps it."""
+        self.h.flush()
+        try:
+            os.fsync(self.h.id.get_vfd_handle())
+        except (OSError, TypeError, ValueError):  # a driver without a file descriptor
+            pass
+
+    def finish(self, final: Results) -> None:
+        """Cut the series to the rows written and record how the run ended."""
+        h = self.h
+        for key in list(_series_keys(h)):
+            if h[key].shape[0] != self.rows:
+                h[key].resize(self.rows, axis=0)
+        h.attrs["status"] = final.status.value
+        h.attrs["success"] = final.success
+        h.attrs["message"] = final.message
+        h.attrs["options"] = json.dumps(final.options, default=str)
+        h.attrs["stats"] = json.dumps(final.stats, default=float)
+        seg = self.segments[-1]
+        seg.update(
+            t_reached=float(final.t[-1]) if final.t.size else math.nan,
+            status=final.status.value,
+            steps=final.stats.get("steps"),
+            wall_time=final.stats.get("wall_time"),
+        )
+        h.attrs["segments"] = json.dumps(self.segments, default=float)
+        h.attrs["complete"] = True
+        self.flush()
+
+    def close(self) -> None:
+        if self.h.id.valid:
+            self.h.close()
+
+
+@dataclass(frozen=True)
+class _Peeked:
+    formulation: str
+    coord_names: tuple
+    row_names: tuple
+    t: np.ndarray
+    complete: bool
+    status: str
+
+
+def _series_keys(h):
+    """The paths of the time series in an open file (every dataset as long as /t or
+    resizable along its first axis)."""
+    out = []
+
+    def visit(name, obj):
+        import h5py
+
+        if isinstance(obj, h5py.Dataset) and obj.maxshape and obj.maxshape[0] is None:
+            out.append(name)
+
+    h.visititems(visit)
+    return out
+
+
 def _file_error(name: str, problem: str) -> ResultsFileError:
     return ResultsFileError(f"results file {name!r} {problem}")
+
+
+def _read(path, read):
+    """``read(_Reader)`` on the results file ``path``; every failure a ResultsFileError."""
+    import h5py
+
+    name = os.fspath(path)
+    if not os.path.exists(name):
+        raise _file_error(name, "does not exist")
+    if os.path.isdir(name):
+        raise _file_error(name, "is a directory, not a results file")
+    try:
+        is_hdf5 = h5py.is_hdf5(name)
+    except OSError as e:
+        raise _file_error(name, f"cannot be read ({e})") from e
+    if not is_hdf5:
+        raise _file_error(
+            name, "is not an HDF5 file (no HDF5 signature); expected a file written by "
+            "Results.save (flexdae run writes results.h5)"
+        )  # fmt: skip
+    try:
+        h = h5py.File(name, "r")
+    except OSError as e:
+        if "truncated" in str(e):
+            problem = (
+                f"is truncated ({os.path.getsize(name)} bytes; HDF5: {e}): it was cut "
+                "short while being written or copied; write it again"
+            )
+        else:
+            problem = f"is not a readable HDF5 file ({e})"
+        raise _file_error(name, problem) from e
+    with h:
+        try:
+            return read(_Reader(h, name))
+        except ResultsFileError:
+            raise
+        except (OSError, RuntimeError) as e:  # HDF5 could not read a block
+            raise _file_error(name, f"is corrupt or truncated (HDF5: {e})") from e
+        except (KeyError, ValueError, TypeError) as e:
+            raise _file_error(name, f"is malformed ({type(e).__name__}: {e})") from e
+
+
+def _peek(r: _Reader) -> dict:
+    r.check_version()
+    r.check_rows()
+    lay = r.group(r.h, "layout")
+    return {
+        "formulation": str(r.attr(r.h, "formulation")),
+        "coord_names": tuple(r.json_attr(lay, "coord_names")),
+        "row_names": tuple(r.json_attr(lay, "row_names")),
+        "t": r.series(r.h, "t"),
+        "complete": bool(r.h.attrs.get("complete", True)),
+        "status": str(r.h.attrs.get("status", "")),
+    }
+
+
+def peek(path) -> dict:
+    """What a results file is of, without reading its arrays but /t.
+
+    Returns
+    -------
+    dict
+        ``formulation``, ``coord_names``, ``row_names``, ``t`` (the valid output
+        times [s]), ``complete`` and ``status`` (module docstring).
+
+    Raises
+    ------
+    ResultsFileError
+        As ``Results.load``.
+    """
+    return _read(path, _peek)
 
 
 class _Reader:
@@ -621,6 +955,33 @@ class _Reader:
     def __init__(self, h, name: str):
         self.h = h
         self.name = name
+        self.rows = None  # the valid rows of the time series (``rows``; None: all)
+
+    def check_rows(self) -> None:
+        """Read ``rows`` (a file written as a run goes; module docstring)."""
+        raw = self.h.attrs.get("rows")
+        if raw is None:
+            return
+        if isinstance(raw, bool | np.bool_) or not isinstance(raw, int | np.integer) or raw < 0:
+            raise self.fail(f"attribute 'rows' of / is {raw!r}, not a count of rows")
+        self.rows = int(raw)
+
+    def series(self, obj, key: str) -> np.ndarray:
+        """A time series: its first ``rows`` rows."""
+        import h5py
+
+        item = obj.get(key)
+        if not isinstance(item, h5py.Dataset):
+            what = "missing" if item is None else "not a dataset"
+            raise self.fail(f"required dataset {_join(obj.name, key)} is {what}")
+        if self.rows is None:
+            return item[()]
+        if item.ndim == 0 or item.shape[0] < self.rows:
+            raise self.fail(
+                f"dataset {_join(obj.name, key)} has shape {item.shape}, shorter than the "
+                f"T = {self.rows} rows the file says it holds (attribute 'rows')"
+            )
+        return item[: self.rows]
 
     def fail(self, problem: str) -> ResultsFileError:
         return _file_error(self.name, f"is malformed: {problem}")

@@ -154,17 +154,20 @@ the exception.
 from __future__ import annotations
 
 import logging
+import os
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from flexdae.dae.initial import consistent_state
 from flexdae.dae.system import BACKENDS, FORMULATIONS, System
 from flexdae.errors import (
+    FlexdaeError,
     InputError,
+    RunInterrupted,
     SolverError,
     check_finite,
     check_int,
@@ -173,8 +176,8 @@ from flexdae.errors import (
     check_positive,
 )
 from flexdae.mbs.model import Model
-from flexdae.post.results import BodyInfo, Results, Status
-from flexdae.solve import ida_native
+from flexdae.post.results import BodyInfo, Results, Status, peek
+from flexdae.solve import ida_native, interrupts, outputs
 
 log = logging.getLogger(__name__)
 
@@ -250,7 +253,55 @@ def _check_options(opts: dict) -> dict:
         )
     if not isinstance(opts["throw"], bool):
         raise InputError(f"simulate: throw must be True or False, got {opts['throw']!r}")
+    if opts["save"] is not None and not isinstance(opts["save"], str | os.PathLike):
+        raise InputError(f"simulate: save must be a file path or None, got {opts['save']!r}")
+    check_positive("simulate", "flush_interval", opts["flush_interval"])
+    if opts["flush_outputs"] is not None:
+        check_int("simulate", "flush_outputs", opts["flush_outputs"], minimum=1)
+    if opts["on_flush"] is not None and not callable(opts["on_flush"]):
+        raise InputError(
+            f"simulate: on_flush must be a callable(Results) or None, got {opts['on_flush']!r}"
+        )
+    if opts["memory_limit"] is not None:
+        check_positive("simulate", "memory_limit", opts["memory_limit"])
     return opts
+
+
+def _resume_from(initial) -> Results | None:
+    """The results a run resumes from (``initial`` a Results or a results file), or None
+    for the two elastic starts."""
+    from flexdae.dae.initial import ELASTIC_STARTS
+
+    if isinstance(initial, Results):
+        results = initial
+    elif isinstance(initial, str) and initial in ELASTIC_STARTS:
+        return None
+    elif isinstance(initial, os.PathLike) or (isinstance(initial, str) and os.path.exists(initial)):
+        results = Results.load(initial)
+    else:
+        raise InputError(
+            f"simulate: initial must be one of {ELASTIC_STARTS}, a Results or a results file "
+            f"(to resume a run), got {initial!r}"
+        )
+    if not results.t.size:
+        raise InputError("simulate: initial results hold no output time to resume from")
+    return results
+
+
+def _check_resumable(results: Results, system: System) -> None:
+    """The results to resume from are of this model (same coordinates and constraints)."""
+    L = system.layout
+    for what, mine, theirs in (
+        ("coordinates", L.coord_names, results.coord_names),
+        ("constraint rows", L.row_names, results.row_names),
+    ):
+        if tuple(mine) != tuple(theirs):
+            extra = sorted(set(theirs) ^ set(mine))[:4]
+            raise InputError(
+                f"simulate: initial results are of another model: their {what} differ from "
+                f"this model's ({len(theirs)} against {len(mine)}; e.g. {extra}); resume with "
+                "the model that made them"
+            )
 
 
 def _output_times(opts, t0: float, t_end: float) -> np.ndarray:
@@ -421,6 +472,11 @@ def simulate(
     divergence_bound: float = 0.5,
     progress: Callable[[float], None] | None = None,
     throw: bool = True,
+    save: str | os.PathLike | None = None,
+    flush_interval: float = outputs.FLUSH_INTERVAL,
+    flush_outputs: int | None = None,
+    on_flush: Callable[[Results], None] | None = None,
+    memory_limit: float | None = None,
 ) -> Results:
     """Integrate a model from t0 to t_end with IDA.
 
@@ -446,8 +502,14 @@ def simulate(
         (instead of ``dt_out``).
     t0 : float
         Start time [s] (default 0).
-    initial : {"undeformed", "quasi-static"}
-        Initial elastic state (``dae.initial.consistent_state``).
+    initial : {"undeformed", "quasi-static"}, Results or path
+        Initial elastic state (``dae.initial.consistent_state``), or the results
+        (a ``Results``, or a results file) of an earlier run of this model to
+        resume: the run starts from their last output time (``t0`` is taken from
+        it; ``dt_out`` too unless given), its coordinates and velocities made
+        consistent again (positions and velocities projected onto the
+        constraints, accelerations and multipliers from the index-1 system, mu =
+        0), so IDA starts afresh from a consistent state.
     max_num_steps : int
         IDA's limit of internal steps between two output times (default 100000).
     first_step : float
@@ -477,33 +539,85 @@ def simulate(
         Called as the integration passes output times, with the latest
         output time passed [s] (at most once per internal step).
     throw : bool
-        True (default): a run that stops early raises SolverError, with
-        the partial results in ``err.results``. False: return the partial
-        results; test ``results.status`` (or ``results.success``).
+        True (default): a run that stops early raises SolverError (an
+        interrupted one ``RunInterrupted``), with the partial results in
+        ``err.results``. False: return the partial results; test
+        ``results.status`` (or ``results.success``).
+    save : path, optional
+        A results file (``Results.save``'s schema) written as the run goes: the
+        outputs are appended every ``flush_interval`` seconds and flushed to disk,
+        so a run killed at any moment leaves a file with every output to its
+        last flush (``post.results``, "Files written as a run goes"). The folder
+        is checked before anything is built (it must exist and be writable) and
+        the disk's free space against the estimated outputs before integrating
+        (``OutputError`` naming the path). A resumed run (``initial`` results)
+        whose ``save`` file holds the output it resumes from appends to it.
+    flush_interval : float
+        Seconds of wall time between two flushes of the outputs (default 10),
+        with ``save`` or ``on_flush``.
+    flush_outputs : int, optional
+        Also flush every this many output times.
+    on_flush : callable(Results) or None
+        Called at each flush with the Results of the output times it adds (in
+        time order, once each; after they are in ``save``).
+    memory_limit : float, optional
+        Bytes the run's outputs may take in memory; default 0.8 x the memory
+        available when the run starts. Outputs estimated above it are streamed
+        to ``save`` without being held (the returned Results then hold the last
+        output time only), or, without ``save``, refused before integrating
+        (InputError naming the estimate).
 
     Returns
     -------
     Results
         ``status`` REACHED_T_END, or (``throw=False``) SOLVER_FAILURE,
-        DIVERGED or CALLBACK_ERROR with the outputs up to the stop (for
-        DIVERGED, up to the first output time past the bound).
+        DIVERGED, CALLBACK_ERROR or INTERRUPTED with the outputs up to the stop
+        (for DIVERGED, up to the first output time past the bound).
+
+    Interrupts. SIGINT (Ctrl-C) or SIGTERM during the integration stops it
+    at its next step (``flexdae.solve.interrupts``; in the main thread only):
+    status INTERRUPTED, the outputs up to the last output time reached; a
+    second signal aborts at once (KeyboardInterrupt).
 
     Raises
     ------
-    InputError, ModelError, ConstraintError, InitialConditionError
+    InputError, ModelError, ConstraintError, InitialConditionError, OutputError
         Before integration.
     SolverError
         If IDA stops early and ``throw`` is True; ``err.results`` holds the
         partial results (with their status), ``err.t`` the time reached.
+    RunInterrupted
+        If a signal stopped the run and ``throw`` is True (a KeyboardInterrupt
+        carrying the partial results).
     """
     import sksundae as sun
 
     given = locals()
     opts = _check_options({k: given[k] for k in OPTIONS})
+    save = outputs.check_save_path(save) if save is not None else None
+    resume = _resume_from(initial)
     t0 = check_number("simulate", "t0", t0)
+    if resume is not None:
+        last = float(resume.t[-1])
+        if t0 not in (0.0, last):
+            raise InputError(
+                f"simulate: t0 = {t0} with initial results, which end at t = {last!r} s: a "
+                "resumed run starts there (leave t0 out)"
+            )
+        t0 = last
+        if opts["dt_out"] is None and opts["t_out"] is None:
+            opts["dt_out"] = resume.options.get("dt_out")
+        opts["initial"] = (
+            os.fspath(initial) if not isinstance(initial, Results) else "results"
+        ) + f" at t = {last:.9g} s"
     if isinstance(t_end, bool) or not isinstance(t_end, int | float | np.integer | np.floating):
         raise InputError(f"simulate: t_end must be a number, got {t_end!r}")
     t_end = float(t_end)
+    if resume is not None and np.isfinite(t_end) and t_end <= t0:
+        raise InputError(
+            f"simulate: the initial results already reach t = {t0:.9g} s; t_end = {t_end!r} "
+            "must be later to resume"
+        )
     if not np.isfinite(t_end) or t_end <= t0:
         raise InputError(f"simulate: t_end must be finite and > t0 = {t0}, got {t_end!r}")
     t_out = _output_times(opts, t0, t_end)
@@ -517,10 +631,16 @@ def simulate(
             "lumped-mass rotations kept as coordinates) is not supported (its velocity "
             "projection needs an inertial metric); use formulation='ggl' or mass='consistent'"
         )
-    q0, v0 = model.initial_coordinates()
-    q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=initial)
+    if resume is None:
+        q0, v0 = model.initial_coordinates()
+        q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=initial)
+    else:  # the elastic coordinates as they are; the rest made consistent again
+        _check_resumable(resume, system)
+        q0, v0 = resume.q[-1], resume.v[-1]
+        q, v, a, lam = consistent_state(system, t0, q0, v0, elastic="undeformed")
     L = system.layout
     N = L.size(formulation)
+    where = _where_outputs_go(system, formulation, t_out.size, opts, save, resume, t0)
     if opts["linsolver"] == "auto":
         opts["linsolver"] = "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
     y0 = np.zeros(N)
@@ -559,6 +679,8 @@ def simulate(
             # the bound, once per step attempt (its first Newton iterate, the predictor)
             if watch.armed:
                 watch.beyond(y)
+            if watch.signal is not None and not watch.stopping:
+                watch.request_stop(t)  # a signal: IDA stops once it reaches t
         if watch.stop:
             out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
@@ -604,8 +726,75 @@ def simulate(
     # (cached on disk afterwards) and raises model errors before any integration
     residual(t0, y0, yp0, np.empty(N))
     build_time = time.perf_counter() - t_build
-    run = _Run(system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time, watch)
+    run = _Run(
+        system, formulation, t_out, y0, yp0, opts, counts, residual, nnz, build_time, watch, **where
+    )
     return _integrate(ida, run)
+
+
+def _where_outputs_go(system, formulation, T, opts, save, resume, t0) -> dict:
+    """How the run collects its outputs (``_Run``'s ``stepping``, ``hold``, ``sink``),
+    from the estimate of their memory (``outputs.estimate``) against ``memory_limit``;
+    checks the free space for ``save`` (OutputError) and refuses outputs that would
+    not fit in memory without one (InputError)."""
+    est = outputs.estimate(system, formulation, T)
+    limit = opts["memory_limit"]
+    if limit is None:
+        avail = outputs.available_memory()
+        limit = None if avail is None else outputs.MEMORY_FRACTION * avail
+    streaming = save is not None or opts["on_flush"] is not None
+    hold = True
+    if limit is not None and est["results"] > limit:
+        if not streaming:
+            raise InputError(
+                f"simulate: the outputs of this run would take about "
+                f"{outputs.size_text(est['results'])} of memory ({T} output times x "
+                f"{outputs.row_floats(system, formulation)} numbers), more than the "
+                f"{outputs.size_text(limit)} it may use (memory_limit, default "
+                f"{outputs.MEMORY_FRACTION:g} x the memory available); output less often (a "
+                "larger dt_out, or fewer t_out), or give save=path to stream them to a results "
+                "file instead of holding them (flexdae run --out does)"
+            )
+        hold = False
+        log.warning(
+            "simulate: outputs of about %s exceed %s of memory: streamed to %s, not held (the "
+            "returned Results hold the last output time only)",
+            outputs.size_text(est["results"]),
+            outputs.size_text(limit),
+            save or "on_flush",
+        )
+    stepping = streaming or (limit is not None and est["results"] + est["history"] > limit)
+    sink = None
+    if save is not None:
+        outputs.check_free_space(save, est["results"])
+    if streaming:
+        append = (
+            resume is not None and save is not None and _holds_output(save, t0, system, formulation)
+        )
+        sink = outputs.Sink(save, opts["on_flush"], append=append, t0=t0)
+    return {"stepping": stepping, "hold": hold, "sink": sink}
+
+
+def _holds_output(path: str, t0: float, system: System, formulation: str) -> bool:
+    """Whether the results file ``path`` is of this model and holds an output at t0 (to
+    append to it); InputError if it is, but in another formulation."""
+    if not os.path.exists(path):
+        return False
+    try:
+        info = peek(path)
+    except FlexdaeError:
+        return False
+    if tuple(info["coord_names"]) != tuple(system.layout.coord_names) or not np.any(
+        info["t"] == t0
+    ):
+        return False
+    if info["formulation"] != formulation:
+        raise InputError(
+            f"simulate: save = {path!r} holds this run up to t = {t0:.9g} s in formulation "
+            f"{info['formulation']!r}, not {formulation!r}: resume with the same formulation, or "
+            "save to another file"
+        )
+    return True
 
 
 OPTIONS = tuple(simulate.__kwdefaults__)  # simulate's keyword-only options, in order
@@ -651,6 +840,27 @@ class _Watch:
         self.error = None  # the first exception raised in a callback
         self.tripped = False  # a tried state was beyond the bound
         self.stop = False  # the residual is NaN from now on
+        self.signal = None  # the signal that asked the run to stop (interrupts)
+        self.stopping = False  # IDA was told to stop for it
+        self.native = None  # IDA's memory (ida_native) of the current initialization
+
+    def on_signal(self, signum: int) -> None:
+        """The first SIGINT or SIGTERM (``interrupts.Interrupts.listeners``)."""
+        self.signal = signum
+
+    def request_stop(self, t: float) -> None:
+        """From the residual, at a new step attempt to time t after a signal: IDA stops
+        when it reaches t (its stop time, ``ida_native``), so the outputs before it come
+        back as from any early end; without ida_native the residual turns NaN and IDA
+        stops at its last step."""
+        self.stopping = True
+        if self.native is not None:
+            try:
+                self.native.set_stop_time(t)
+                return
+            except (ValueError, OSError):
+                pass
+        self.stop = True
 
     def fail(self, exc: BaseException) -> None:
         if self.error is None:
@@ -708,6 +918,9 @@ class _Run:
     jacobian_nonzeros: int
     build_time: float
     watch: _Watch
+    stepping: bool = False  # one IDA.step per output time (outputs.Outputs), not IDA.solve
+    hold: bool = True  # keep every output in the returned Results
+    sink: outputs.Sink | None = None  # the results file and on_flush
 
 
 def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
@@ -748,25 +961,27 @@ class _Solution:
     counters: dict | None = None
 
 
-def _tune(ida, t0: float, y0, yp0):
+def _tune(ida, t0: float, y0, yp0, watch: _Watch | None = None):
     """Initialize IDA at (t0, y0, yp0) and set its step controller (module docstring,
-    "Step controller"); returns its ``ida_native.Native`` or None."""
+    "Step controller"); returns its ``ida_native.Native`` or None (also ``watch.native``)."""
     ida.init_step(float(t0), y0, yp0)
     native = ida_native.attach(ida)
     if native is not None and len(y0) <= CONTROLLER_MAX_SIZE:
         native.set_step_growth(STEP_GROWTH)
         native.set_jacobian_refresh(JACOBIAN_REFRESH)
+    if watch is not None:
+        watch.native = native
     return native
 
 
-def _solve(ida, t_out, y0, yp0) -> _Solution:
+def _solve(ida, t_out, y0, yp0, watch: _Watch | None = None) -> _Solution:
     """All output times in one scikit-sundae call (IDA.solve, normal mode, tstop t_end).
 
     IDA.solve with two times returns IDA's internal steps instead, so a grid
     of two (t0, t_end) is one IDA.step to t_end. The controller settings of
     ``_tune`` outlive the IDAReInit that IDA.solve starts with.
     """
-    native = _tune(ida, t_out[0], y0, yp0)
+    native = _tune(ida, t_out[0], y0, yp0, watch)
     if t_out.size > 2:
         r = ida.solve(t_out, y0, yp0)
         t, y, yp = r.t, r.y, r.yp
@@ -790,11 +1005,11 @@ def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, b
         return sol, False
     t, y, yp = [sol.t[:n]], [sol.y[:n]], [sol.yp[:n]]
     watch.armed, watch.tripped, watch.stop = False, False, False
-    native = _tune(ida, sol.t[-1], sol.y[-1], sol.yp[-1])
+    native = _tune(ida, sol.t[-1], sol.y[-1], sol.yp[-1], watch)
     r, diverged = sol, False
     for k in range(n, t_out.size):
         r = ida.step(float(t_out[k]), "normal", None)
-        if not r.success or watch.stop:
+        if not r.success or watch.stop or r.t != t_out[k]:
             break
         t.append([r.t]), y.append(r.y[None]), yp.append(r.yp[None])
         if watch.exceeds(r.y):
@@ -802,7 +1017,9 @@ def _by_outputs(ida, sol: _Solution, t_out, watch: _Watch) -> tuple[_Solution, b
             break
         if watch.progress is not None:
             watch.passed(r.t)
-    if not r.success or watch.stop:  # the failure row, as IDA.solve gives it
+        if watch.signal is not None:
+            break
+    if not r.success or watch.stop or r.t != t_out[k]:  # where it stopped, as IDA.solve gives it
         t.append([r.t]), y.append(r.y[None]), yp.append(r.yp[None])
     out = _Solution(
         np.concatenate(t),
@@ -829,48 +1046,189 @@ def _add_counters(first: dict | None, then: dict | None) -> dict | None:
 _HINTS = {
     Status.SOLVER_FAILURE: "try a tighter rtol, formulation='ggl', a smaller max_step, or check "
     "the model near this time for a singular configuration",
-    Status.CALLBACK_ERROR: "an exception was raised while evaluating the model",
+    Status.CALLBACK_ERROR: "an exception was raised while evaluating the model, in a callback or "
+    "while writing the outputs",
     Status.DIVERGED: "the elastic coordinates grew without bound: the linear model may be "
     "unstable here (spin rate above the first bending frequency?); try "
     "geometric stiffening or a stiffer body",
 }
+_PRIVATE = ("progress", "atol", "t_out", "throw", "on_flush")  # options not kept in Results
+
+
+@dataclass(frozen=True)
+class _End:
+    """How the integration ended: ``rows`` output times integrated, the time IDA
+    reached and its state there, IDA's message and counters."""
+
+    rows: int
+    t_reached: float
+    success: bool
+    message: str
+    njev: int
+    counters: dict | None
+    diverged: bool
+    y: np.ndarray
+    yp: np.ndarray
+
+
+def _counters(native) -> dict | None:
+    return native.counters() if native is not None else None
+
+
+def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
+    """One ``IDA.step`` per output time (normal mode, stop time t_end: the same steps
+    and states as one ``IDA.solve`` call), each output handed to ``out`` (which
+    flushes them as it goes), until t_end, a failure, the divergence bound or a
+    signal. After the bound tripped in the residual IDA is restarted at its last
+    step and the bound checked at each output, as ``_by_outputs`` does."""
+    t_out, watch = run.t_out, run.watch
+    T, t_end = t_out.size, float(t_out[-1])
+    native = _tune(ida, t_out[0], run.y0, run.yp0, watch)
+    before = None  # IDA's counters of the initializations before the current one
+    njev = 0
+    t_reached, y, yp = float(t_out[0]), run.y0, run.yp0
+    success, message, diverged = True, "reached t_end", False
+    r = None
+    times, step, add = t_out.tolist(), ida.step, out.add  # ~1 us less per output
+    check, report = False, watch.progress is not None
+    add(t_reached, run.y0)
+    k = 1
+    while k < T and watch.signal is None and out.error is None:
+        tk = times[k]
+        r = step(tk, "normal", t_end)
+        if r.success and r.t == tk and not watch.stop:
+            add(tk, r.y)
+            k += 1
+            if check and watch.exceeds(r.y):
+                diverged = True  # the first output past the bound, kept
+                break
+            if report:
+                watch.passed(tk)
+            continue
+        if not r.success and watch.armed and watch.tripped and watch.error is None:
+            before, njev = _add_counters(before, _counters(native)), njev + int(r.njev)
+            watch.armed, watch.tripped, watch.stop = False, False, False
+            check = watch.flex  # the bound at each output from here
+            native = _tune(ida, r.t, r.y, r.yp, watch)
+            continue
+        success, message = bool(r.success), r.message
+        break
+    if r is not None:
+        t_reached, y, yp = float(r.t), r.y, r.yp
+        njev += int(r.njev)
+    if out.error is not None:  # writing the outputs failed (outputs.Sink): stop there
+        watch.fail(out.error)
+    counters = _counters(native) if before is None else _add_counters(before, _counters(native))
+    return _End(out.rows, t_reached, success, message, njev, counters, diverged, y, yp)
+
+
+def _solve_outputs(ida, run: _Run) -> tuple[_End, np.ndarray, np.ndarray]:
+    """All outputs from one ``IDA.solve`` call (``_solve``; ``_by_outputs`` after a trip
+    of the bound); returns how it ended and the output times and states integrated."""
+    t_out, watch = run.t_out, run.watch
+    T = t_out.size
+    sol = _solve(ida, t_out, run.y0, run.yp0, watch)
+    diverged = False
+    if watch.tripped and watch.error is None:
+        sol, diverged = _by_outputs(ida, sol, t_out, watch)
+    # sol holds t_out[0..k] and, if IDA stopped early, one more row at the
+    # time it reached (its last step t_n, or the stop time of a signal)
+    n_out = min(int(np.searchsorted(t_out, sol.t[-1], side="right")), T)
+    while n_out > 0 and sol.t[n_out - 1] != t_out[n_out - 1]:
+        n_out -= 1  # the extra row fell on no output time
+    end = _End(
+        n_out,
+        float(sol.t[-1]),
+        bool(sol.success),
+        sol.message,
+        int(sol.njev),
+        sol.counters,
+        diverged,
+        sol.y[-1],
+        sol.yp[-1],
+    )
+    return end, sol.t[:n_out].copy(), sol.y[:n_out]
 
 
 def _integrate(ida, run: _Run) -> Results:
+    """Integrate, with SIGINT and SIGTERM as a request to stop (``interrupts``)."""
+    watch, sink = run.watch, run.sink
+    with interrupts.catch_interrupts() as intr:
+        intr.listeners.append(watch.on_signal)
+        if intr.signum is not None:  # an outer block saw one already
+            watch.on_signal(intr.signum)
+        try:
+            results, error = _run_and_collect(ida, run)
+            if sink is not None and sink.error is None:
+                with intr.critical():
+                    sink.finish(results)
+        finally:
+            intr.listeners.remove(watch.on_signal)
+            if sink is not None:
+                sink.close()
+        if results.status is Status.INTERRUPTED:
+            intr.consumed = True
+    if error is not None:
+        if run.opts["throw"]:
+            raise error
+        log.info("%s", error)  # throw=False: the caller tests results.status
+    return results
+
+
+def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
     system, formulation, opts, counts = run.system, run.formulation, run.opts, run.counts
     t_out, y0, watch = run.t_out, run.y0, run.watch
     N = y0.size
     T = t_out.size
+    public = {k: v for k, v in opts.items() if k not in _PRIVATE}
 
     wall0 = time.perf_counter()
-    sol = _solve(ida, t_out, y0, run.yp0)
-    diverged = False
-    if watch.tripped and watch.error is None:
-        sol, diverged = _by_outputs(ida, sol, t_out, watch)
-    if watch.progress is not None and watch.error is None and sol.success:
-        watch.passed(sol.t[-1])  # the end: the last step's outputs
-    wall = time.perf_counter() - wall0
+    if run.stepping:
+        out = outputs.Outputs(
+            lambda t, Y: _postprocess(system, formulation, t, Y),
+            lambda parts: outputs.in_progress(formulation, public, parts),
+            T,
+            N,
+            hold=run.hold,
+            sink=run.sink,
+            interval=opts["flush_interval"],
+            every=opts["flush_outputs"],
+        )
+        end = _step_outputs(ida, run, out)
+        if watch.progress is not None and watch.error is None and end.success:
+            watch.passed(end.t_reached)
+        parts = out.fields()  # the last rows flushed too
+        if out.error is not None and watch.error is None:
+            watch.fail(out.error)
+        wall = time.perf_counter() - wall0 - out.post_time - out.flush_time
+        post_time, flushes = out.post_time, run.sink.flushes if run.sink else 0
+    else:
+        end, t_res, Y = _solve_outputs(ida, run)
+        if watch.progress is not None and watch.error is None and end.success:
+            watch.passed(end.t_reached)  # the end: the last step's outputs
+        wall = time.perf_counter() - wall0
+        t_post = time.perf_counter()
+        parts = _postprocess(system, formulation, t_res, Y)
+        post_time, flushes = time.perf_counter() - t_post, 0
 
-    # sol holds t_out[0..k] and, if IDA stopped early, one more row at the
-    # time it reached (its last step t_n)
-    n_out = min(int(np.searchsorted(t_out, sol.t[-1], side="right")), T)
-    while n_out > 0 and sol.t[n_out - 1] != t_out[n_out - 1]:
-        n_out -= 1  # the extra row fell on no output time
-    status, why, t_fail = Status.REACHED_T_END, "reached t_end", float(sol.t[-1])
-    keep = n_out
+    n_out = end.rows
+    t_last = float(t_out[n_out - 1]) if n_out else float(t_out[0])
+    status, why, t_fail = Status.REACHED_T_END, "reached t_end", end.t_reached
     if watch.error is not None:
         exc = watch.error
         status, why = Status.CALLBACK_ERROR, f"{type(exc).__name__}: {exc}"
-        t_fail = float(t_out[n_out - 1])
-    elif diverged:  # the last row: the first output past the bound
+        t_fail = t_last
+    elif end.diverged:  # the last row: the first output past the bound
         status = Status.DIVERGED
-        t_fail = float(sol.t[-1])
-        defl, Lb, limit = watch.worst_deflection(sol.y[-1])
+        t_fail = t_last
+        defl, Lb, limit = watch.worst_deflection(end.y)
         why = f"elastic deflection {defl:.3e} m exceeds {limit:g} x body length {Lb:g} m"
-    elif not sol.success or n_out < T:
-        status, why = Status.SOLVER_FAILURE, sol.message
-    Y = sol.y[:keep]
-    t_res = sol.t[:keep].copy()
+    elif watch.signal is not None and n_out < T:
+        status, t_fail = Status.INTERRUPTED, t_last
+        name = interrupts.signal.Signals(watch.signal).name
+        why = f"interrupted by {name} at t = {end.t_reached:.6g} s"
+    elif not end.success or n_out < T:
+        status, why = Status.SOLVER_FAILURE, end.message
 
     stats = {
         "jacobian": opts["jacobian"],
@@ -878,53 +1236,60 @@ def _integrate(ida, run: _Run) -> Results:
         "jacobian_nonzeros": run.jacobian_nonzeros,
         "steps": counts["steps"],
         "residual_calls": counts["res"],
-        "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else int(sol.njev),
+        "jacobian_calls": counts["jac"] if opts["jacobian"] == "analytic" else end.njev,
         "wall_time": wall,
         "build_time": run.build_time,
+        "post_time": post_time,
         "n_states": N,
         "nq": system.nq,
         "nc": system.nc,
         "last_step": float(counts["h_last"]),
-        "mean_step": float(t_res[-1] - t_out[0]) / max(counts["steps"], 1) if keep else np.nan,
+        "mean_step": (t_last - float(t_out[0])) / max(counts["steps"], 1) if n_out else np.nan,
         "stiffest_frequency": stiffest_frequency(system.model),
         "backend": system.backend_used.get(formulation, opts["backend"]),
+        "output_loop": "IDA.step per output" if run.stepping else "one IDA.solve",
+        "outputs_held": run.hold,
+        "flushes": flushes,
+        "t_reached": t_last,
         # IDA's own statistics (None where ida_native could not reach them)
-        **(sol.counters or dict.fromkeys(ida_native.COUNTERS)),
+        **(end.counters or dict.fromkeys(ida_native.COUNTERS)),
     }
-    t_post = time.perf_counter()
-    parts = _postprocess(system, formulation, t_res, Y)
-    stats["post_time"] = time.perf_counter() - t_post
     results = Results(
-        status=status,
-        message=why,
-        formulation=formulation,
-        stats=stats,
-        options={k: v for k, v in opts.items() if k not in ("progress", "atol", "t_out", "throw")},
-        **parts,
+        status=status, message=why, formulation=formulation, stats=stats, options=public, **parts
     )
     if status is Status.REACHED_T_END:
-        return results
+        return results, None
+    if status is Status.INTERRUPTED:
+        name = interrupts.signal.Signals(watch.signal).name
+        return results, RunInterrupted(
+            f"simulate: interrupted by {name} at t = {end.t_reached:.6g} s (last output "
+            f"{t_last:.6g} s of {float(t_out[-1]):.6g} s, {stats['steps']} steps); the partial "
+            "results are in err.results; continue the run with simulate(model, t_end, "
+            "initial=err.results)",
+            results=results,
+            t=t_last,
+            signal=name,
+        )
     worst = ""
     if status is Status.SOLVER_FAILURE:
         names = system.layout.state_names(formulation)
-        out = np.zeros(N)
+        res_out = np.zeros(N)
         try:
-            run.residual(float(sol.t[-1]), sol.y[-1], sol.yp[-1], out)
-            idx = np.argsort(-np.abs(out))[:3]
-            worst = "; largest residuals: " + ", ".join(f"{names[i]} = {out[i]:.2e}" for i in idx)
+            run.residual(end.t_reached, end.y, end.yp, res_out)
+            idx = np.argsort(-np.abs(res_out))[:3]
+            worst = "; largest residuals: " + ", ".join(
+                f"{names[i]} = {res_out[i]:.2e}" for i in idx
+            )
         except Exception:  # noqa: BLE001 - diagnostics only
             worst = ""
     error = SolverError(
-        f"IDA stopped at t = {t_fail:.6g} s (last output {t_res[-1]:.6g} s, last step "
+        f"IDA stopped at t = {t_fail:.6g} s (last output {t_last:.6g} s, last step "
         f"{stats['last_step']:.3e} s, {stats['steps']} steps): {why}{worst}. Hint: "
         f"{_HINTS[status]}. Partial results up to the last output are in err.results",
         results=results,
         t=t_fail,
     )
-    if opts["throw"]:
-        raise error
-    log.info("%s", error)  # throw=False: the caller tests results.status
-    return results
+    return results, error
 
 
 def sparsity_pattern(system: System, formulation: str):
@@ -972,7 +1337,11 @@ def _postprocess(system: System, formulation, t, Y) -> dict:
     bodies = {}
     for b, s in zip(system.model.bodies, system.sl):
         if hasattr(b, "modes"):  # flexible (possibly with zero modes in view)
-            bodies[b.name] = BodyInfo.of_modes(b.name, s, b.modes)
+            # with its beam theory: the meaning of its nodal rotations at large
+            # deflections, which a results file then carries (its probes need it)
+            info = BodyInfo.of_modes(b.name, s, b.modes)
+            theory = getattr(b, "beam_theory", None)
+            bodies[b.name] = info if theory is None else replace(info, beam_theory=theory)
         else:
             bodies[b.name] = BodyInfo(b.name, s, "rigid")
     return {

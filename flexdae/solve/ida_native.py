@@ -1,8 +1,10 @@
 """IDA settings and counters that scikit-sundae 1.2 does not wrap.
 
 scikit-sundae sets IDA's tolerances, orders and step bounds, but not its
-step-size controller (``IDASetEtaMax``, ``IDASetDeltaCjLSetup``), and it
-reports no counters beyond residual and Jacobian calls. Both are plain C
+step-size controller (``IDASetEtaMax``, ``IDASetDeltaCjLSetup``), nor a stop
+time in the middle of a solve (``IDASetStopTime``, with which a signal stops
+a run at its next step), and it reports no counters beyond residual and
+Jacobian calls. Both are plain C
 calls on IDA's memory block, in the SUNDIALS library that the scikit-sundae
 wheel ships (``scikit_sundae.libs/libsundials_ida-*.so``). scikit-sundae keeps
 the pointer to that block in a private field of its Cython ``IDA`` object.
@@ -43,6 +45,7 @@ COUNTERS = {
 _FUNCTIONS = {
     "IDASetEtaMax": (_VOID, _REAL),
     "IDASetDeltaCjLSetup": (_VOID, _REAL),
+    "IDASetStopTime": (_VOID, _REAL),
     **{name: (_VOID, ctypes.POINTER(ctype)) for name, ctype in COUNTERS.values()},
 }
 # scikit-sundae 1.2's Cython object: PyObject_HEAD (reference count, type), the
@@ -92,6 +95,14 @@ class Native:
         """The relative change of IDA's cj = alpha / h that triggers a new Jacobian
         (IDA's own: 0.25)."""
         self._set("IDASetDeltaCjLSetup", float(dcj))
+
+    def set_stop_time(self, t: float) -> None:
+        """Make IDA stop at time ``t`` [s] (ahead of its last step): the step that
+        reaches it is the last one of the current ``IDASolve`` call, which returns
+        IDA_TSTOP_RETURN with IDA's own state at ``t``. Valid from inside a
+        residual call (``flexdae.solve.ida``: a stop requested by a signal); the
+        call that started the solve has set its own stop time (t_end) before."""
+        self._set("IDASetStopTime", float(t))
 
     def counters(self) -> dict:
         """IDA's own statistics since its last (re)initialization (``COUNTERS``;

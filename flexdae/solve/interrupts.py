@@ -1,0 +1,164 @@
+"""SIGINT and SIGTERM as a request to stop a run, not a crash.
+
+``catch_interrupts()`` installs handlers for SIGINT (Ctrl-C) and SIGTERM for
+the duration of a ``with`` block and restores the previous ones after it.
+The first signal only records itself (``Interrupts.signum``); the code in the
+block looks at it when it can stop cleanly (``flexdae.solve.ida`` between IDA
+steps). A second signal aborts at once: SIGINT raises ``KeyboardInterrupt``,
+SIGTERM ``SignalExit``, except inside ``Interrupts.critical()`` (a flush of
+the outputs to disk), which is finished first.
+
+Handlers are installed only in the main thread of the main interpreter
+(Python delivers signals there only; a Dask worker runs ``simulate`` in
+threads) and only for a signal the process does not ignore: a process
+started with SIGINT ignored (``nohup``, a study's worker process) is not
+stopped by it. Nested blocks share the outer block's handlers and state.
+A signal that arrives when the block no longer looks at it (after the
+integration ended) is delivered again to the restored handler on leaving
+the block, so it is never lost.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+__all__ = ["SIGNALS", "Interrupts", "SignalExit", "catch_interrupts", "exit_code", "sigterm_raises"]
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class SignalExit(BaseException):
+    """Raised by a SIGTERM that is not a request to stop a run (``sigterm_raises``) or
+    by a second SIGTERM during one; ``exit_code`` 143. A BaseException, as
+    ``KeyboardInterrupt`` is, so ``except Exception`` does not swallow it."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"terminated by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+def exit_code(signum: int) -> int:
+    """The shell's exit status of a process ended by ``signum``: 128 + signum
+    (130 for SIGINT, 143 for SIGTERM)."""
+    return 128 + int(signum)
+
+
+def _abort(signum: int):
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise SignalExit(signum)
+
+
+class Interrupts:
+    """The signals seen by one ``catch_interrupts`` block.
+
+    Attributes
+    ----------
+    signum : int or None
+        The first signal received (None: none yet).
+    consumed : bool
+        Set by the code that stopped for the signal; a signal not consumed when
+        the block ends is delivered again (module docstring).
+    active : bool
+        Whether handlers are installed (False in other threads: nothing arrives).
+    """
+
+    def __init__(self, active: bool):
+        self.signum: int | None = None
+        self.consumed = False
+        self.active = active
+        self.listeners: list = []  # called with signum at the first signal
+        self._critical = 0
+        self._pending: int | None = None
+
+    @property
+    def name(self) -> str:
+        """The first signal's name (``"SIGINT"``), or ``""``."""
+        return signal.Signals(self.signum).name if self.signum is not None else ""
+
+    def handle(self, signum, frame=None) -> None:
+        """The signal handler: record the first signal, abort on the second."""
+        if self.signum is None:
+            self.signum = signum
+            for listener in self.listeners:
+                listener(signum)
+            return
+        if self._critical:
+            self._pending = signum
+            return
+        _abort(signum)
+
+    @contextlib.contextmanager
+    def critical(self):
+        """A section that a second signal must not cut short (it aborts after it)."""
+        self._critical += 1
+        try:
+            yield
+        finally:
+            self._critical -= 1
+        if not self._critical and self._pending is not None:
+            signum, self._pending = self._pending, None
+            _abort(signum)
+
+
+_ACTIVE: list[Interrupts] = []
+
+
+def _installable(signum) -> bool:
+    current = signal.getsignal(signum)
+    return current is not None and current is not signal.SIG_IGN
+
+
+@contextlib.contextmanager
+def catch_interrupts():
+    """Handle SIGINT and SIGTERM as a request to stop for the duration of the block.
+
+    Yields the ``Interrupts`` that records them (module docstring for the rules).
+    """
+    if _ACTIVE:
+        yield _ACTIVE[-1]
+        return
+    if threading.current_thread() is not threading.main_thread():
+        yield Interrupts(active=False)
+        return
+    state = Interrupts(active=True)
+    previous = {}
+    for signum in SIGNALS:
+        if _installable(signum):
+            previous[signum] = signal.signal(signum, state.handle)
+    state.active = bool(previous)
+    _ACTIVE.append(state)
+    try:
+        yield state
+    except BaseException:
+        state.consumed = True  # the block ends with an exception (an abort): nothing to resend
+        raise
+    finally:
+        _ACTIVE.remove(state)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if state.signum is not None and not state.consumed and state.signum in previous:
+            signal.raise_signal(state.signum)  # to the restored handler: not lost
+
+
+def _raise_signal_exit(signum, frame):
+    raise SignalExit(signum)
+
+
+@contextlib.contextmanager
+def sigterm_raises():
+    """SIGTERM raises ``SignalExit`` in the main thread for the duration of the block
+    (the command line: a terminated study writes what it has, as on Ctrl-C).
+    Nothing is changed where SIGTERM is ignored or in other threads."""
+    if threading.current_thread() is not threading.main_thread() or not _installable(
+        signal.SIGTERM
+    ):
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_signal_exit)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
