@@ -16,7 +16,9 @@ from flexdae.errors import (
     MeshError,
     ModelError,
     ModeSetError,
+    OutputError,
     ResultsFileError,
+    RunInterrupted,
     SolverError,
 )
 from flexdae.fem.beam import Beam, Material, Section
@@ -72,7 +74,9 @@ __all__ = [
     "Revolute",
     "RigidBody",
     "Section",
+    "OutputError",
     "ResultsFileError",
+    "RunInterrupted",
     "SolverError",
     "SpringDamper",
     "Status",

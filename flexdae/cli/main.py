@@ -14,6 +14,7 @@ from flexdae.cli.viz import add_export_commands
 from flexdae.cli.workprecision import add_workprecision_command
 from flexdae.errors import FlexdaeError, RunInterrupted
 from flexdae.solve import interrupts
+from flexdae.studies.journal import SweepInterrupted
 
 __all__ = ["build_parser", "main"]
 
@@ -57,7 +58,7 @@ def main(argv=None) -> int:
 
 def _stopped(exc: BaseException, signum: int) -> str:
     """The one line of a command ended by a signal."""
-    if isinstance(exc, RunInterrupted):
+    if isinstance(exc, RunInterrupted | SweepInterrupted):
         return str(exc).removeprefix("simulate: ")
     name = signal.Signals(signum).name
     return f"stopped by {name} (aborted: files in progress keep their last flush)"

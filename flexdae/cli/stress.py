@@ -9,6 +9,12 @@ Examples::
     flexdae stress slider_crank --sweep tolerance,singular --formulation ggl
     flexdae stress spin_up_beam --timeout 120
     flexdae stress --quick --scheduler tcp://10.0.0.5:8786 --out out/stress-quick
+    flexdae stress --quick --jobs 2 --resume out/stress-quick   # after a Ctrl-C
+
+Each point is written as it finishes (``stress.jsonl``, and stress.csv and stress.md
+of the points so far); Ctrl-C or SIGTERM stops the points running, writes the
+files of the finished ones and exits with 130 or 143; ``--resume OUT`` runs only the
+points not yet in OUT.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from flexdae.studies.runner import echo
 
 __all__ = ["add_stress_command", "cmd_stress"]
 
+DEFAULT_OUT = "out/stress"
 DEFAULT_CASES = ("slider_crank", "spin_up_beam")  # of the repository's cases/; missing ones skipped
 
 
@@ -48,6 +55,9 @@ def cmd_stress(args) -> None:
             f"{tail}"
         )
 
+    out = Path(args.resume or args.out)
+    if args.resume and args.out != DEFAULT_OUT and Path(args.out) != out:
+        raise InputError(f"--resume {args.resume} writes to that folder; leave out --out")
     st = stress(
         cases,
         quick=args.quick,
@@ -59,8 +69,12 @@ def cmd_stress(args) -> None:
         base=base,
         progress=progress,
         bar=True,
+        out=out,
+        resume=bool(args.resume),
     )
-    paths = st.write(Path(args.out))
+    paths = {"csv": out / "stress.csv", "md": out / "stress.md", "png": out / "stress.png"}
+    if not paths["png"].exists():
+        paths["png"] = None
     print()
     for note in st.notes:
         print(f"note: {note}")
@@ -114,5 +128,10 @@ def add_stress_command(subparsers) -> None:
     s.add_argument("--sweep", metavar="LIST", help="only these sweeps, e.g. tolerance,singular")
     s.add_argument("--formulation", metavar="LIST", help="e.g. ggl (default ggl,index3)")
     s.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter of every point")
-    s.add_argument("--out", metavar="DIR", default="out/stress")
+    s.add_argument("--out", metavar="DIR", default=DEFAULT_OUT)
+    s.add_argument(
+        "--resume",
+        metavar="OUT",
+        help="continue the study in OUT (its --out): run only the points its stress.jsonl lacks",
+    )
     s.set_defaults(func=cmd_stress)

@@ -10,6 +10,12 @@ Examples::
         --rtol 1e-4,1e-6,1e-8 --set t_end=0.05 --window 0.005
     flexdae workprecision cases/slider_crank.py --reference out/nodal64/probes.csv
     flexdae workprecision cases/slider_crank.py --scheduler tcp://10.0.0.5:8786 --timeout 600
+    flexdae workprecision cases/slider_crank.py --quick --resume out/wp-quick  # after Ctrl-C
+
+Each point is written to ``workprecision.jsonl`` as it finishes; Ctrl-C or SIGTERM
+stops the points running, writes the CSV and report of the finished ones and exits
+with 130 or 143; ``--resume OUT`` (with the same grid options) runs only the points
+not yet in OUT.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from flexdae.errors import InputError
 from flexdae.studies.runner import echo
 
 __all__ = ["add_workprecision_command", "cmd_workprecision"]
+
+DEFAULT_OUT = "out/workprecision"
 
 
 def _window(text: str | None):
@@ -64,7 +72,9 @@ def cmd_workprecision(args) -> None:
     module = load_case(args.case)
     defaults = case_defaults(module, quick=args.quick)
     grid = _grid(args, defaults["grid"], module.PARAMETERS)
-    out = Path(args.out)
+    out = Path(args.resume or args.out)
+    if args.resume and args.out != DEFAULT_OUT and Path(args.out) != out:
+        raise InputError(f"--resume {args.resume} writes to that folder; leave out --out")
 
     def progress(rec):
         s = rec["stats"]
@@ -90,8 +100,14 @@ def cmd_workprecision(args) -> None:
         quick=args.quick,
         progress=progress,
         bar=True,
+        out=out,
+        resume=bool(args.resume),
     )
-    paths = wp.write(out)
+    paths = {
+        "csv": out / "workprecision.csv",
+        "md": out / "workprecision.md",
+        "png": sorted(out.glob("wp_*.png")),
+    }
     print()
     print(f"reference: {wp.reference.description}")
     if wp.reference.self_convergence:
@@ -126,7 +142,13 @@ def add_workprecision_command(subparsers) -> None:
     w.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="parameter of every run (repeatable)"
     )
-    w.add_argument("--out", metavar="DIR", default="out/workprecision")
+    w.add_argument("--out", metavar="DIR", default=DEFAULT_OUT)
+    w.add_argument(
+        "--resume",
+        metavar="OUT",
+        help="continue the study in OUT (its --out; give the same grid options): run only "
+        "the points its workprecision.jsonl lacks",
+    )
     w.add_argument(
         "--quick", action="store_true", help="the case's small grid (a minute or two on 2 cores)"
     )

@@ -49,6 +49,12 @@ is raised at once, the points not yet finished being cancelled (killed
 locally). With ``bar=True`` a tqdm progress bar counts the points on stderr
 (when tqdm is installed and stderr is a terminal); each point is logged at
 INFO either way. ``echo(line)`` prints a line without breaking that bar.
+
+Interrupts: a local worker process ignores SIGINT and SIGTERM (a Ctrl-C in a
+terminal reaches every process of its group); the signal ends ``map`` in the
+calling process (KeyboardInterrupt, or ``interrupts.SignalExit`` under
+``sigterm_raises``), which kills the points still running and records
+nothing for them, so a resumed study runs them again.
 """
 
 from __future__ import annotations
@@ -56,6 +62,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import signal
 import time
 import traceback
 import uuid
@@ -107,6 +114,11 @@ def _attempt(point: Callable, args: tuple):
 
 
 def _child(conn, point, args) -> None:
+    # a Ctrl-C in the terminal reaches the whole process group: the parent stops the
+    # study (and kills this process); the point must not stop itself half-way and be
+    # recorded as finished
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
     try:
         try:
             outcome = _attempt(point, args)

@@ -51,8 +51,10 @@ import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, SolverError
 from flexdae.solve.ida import EXACT_BOUND
+from flexdae.solve.interrupts import SignalExit
 from flexdae.studies import runner
 from flexdae.studies.io import csv_value as _csv
+from flexdae.studies.journal import Journal, SweepInterrupted, point_key
 from flexdae.studies.loader import load_case
 
 __all__ = [
@@ -358,7 +360,8 @@ def _runner(jobs, scheduler, timeout) -> runner.Runner:
     return runner.Runner(jobs=jobs, scheduler=scheduler, timeout=timeout, who="stress")
 
 
-def _run(points, run: runner.Runner, *, progress, warm_up, bar) -> list[dict]:
+def _run(points, run: runner.Runner, *, progress, warm_up, bar, record=None) -> list[dict]:
+    """Records of ``points`` in their order; ``record(i, rec)`` after each one finishes."""
     if warm_up and run.forks:
         _warm_up(sorted({p.case for p in points}))
 
@@ -367,6 +370,8 @@ def _run(points, run: runner.Runner, *, progress, warm_up, bar) -> list[dict]:
             rec["note"] = "; ".join(
                 n for n in (rec.get("note", ""), f"retried: {rec['retry']}") if n
             )
+        if record is not None:
+            record(i, rec)
         if progress is not None:
             progress({**rec, "done": done, "total": total})
 
@@ -448,16 +453,23 @@ class Stress:
     def report(self) -> str:
         return _report(self)
 
-    def write(self, out) -> dict:
+    def write(self, out, *, heatmap: bool = True) -> dict:
+        """Write stress.csv, stress.md and (``heatmap``) stress.png; each file whole
+        (written beside and renamed, so a reader never sees half of one)."""
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {"csv": self.to_csv(out / "stress.csv")}
-        md = out / "stress.md"
-        md.write_text(self.report())
-        paths["md"] = md
-        from flexdae.studies.plots import write_heatmap
+        csv_path, md = out / "stress.csv", out / "stress.md"
+        tmp = out / ".stress.csv.tmp"
+        self.to_csv(tmp)
+        tmp.replace(csv_path)
+        tmp = out / ".stress.md.tmp"
+        tmp.write_text(self.report())
+        tmp.replace(md)
+        paths = {"csv": csv_path, "md": md, "png": None}
+        if heatmap:
+            from flexdae.studies.plots import write_heatmap
 
-        paths["png"] = write_heatmap(self, out / "stress.png")
+            paths["png"] = write_heatmap(self, out / "stress.png")
         return paths
 
 
@@ -506,6 +518,8 @@ def stress(
     base: dict | None = None,
     progress: Callable[[dict], None] | None = None,
     bar: bool = False,
+    out=None,
+    resume: bool = False,
 ) -> Stress:
     """Run the stress sweeps of ``cases``.
 
@@ -534,7 +548,16 @@ def stress(
         Called after each point with its record plus ``done`` and ``total``.
     bar : bool
         A tqdm progress bar of the points on stderr (tqdm installed, a terminal).
+    out : path, optional
+        Write the outputs (``Stress.write``) here, and each point as it finishes:
+        ``stress.jsonl`` (``studies.journal``) and stress.csv and stress.md of the
+        points so far. On SIGINT or SIGTERM the points running are stopped, the files
+        of the finished ones written, and ``SweepInterrupted`` raised.
+    resume : bool
+        With ``out``: run only the points its ``stress.jsonl`` does not hold.
     """
+    if resume and out is None:
+        raise InputError("stress: resume needs out (the folder of the study to resume)")
     if isinstance(cases, str):
         cases = [cases]
     timeout = (60.0 if quick else 300.0) if timeout is None else timeout
@@ -563,10 +586,72 @@ def stress(
                 notes.append(f"{case}: has none of the sweeps {', '.join(sweeps)}")
                 continue
         points += points_for(case, quick=quick, sweeps=mine, formulations=formulations, base=base)
-    with _runner(jobs, scheduler, timeout) as run:
-        records = _run(points, run, progress=progress, warm_up=True, bar=bar)
-    elapsed = time.perf_counter() - t0
-    return Stress(records, quick, jobs, timeout, elapsed, tuple(notes), executor=run.where)
+    journal = None if out is None else Journal(Path(out) / JOURNAL, resume=resume, what="stress")
+    keys = [point_key("stress", *p.key, p.params) for p in points]
+    done = (
+        {}
+        if journal is None
+        else {i: journal.done[k] for i, k in enumerate(keys) if k in journal.done}
+    )
+    if done:
+        notes.append(f"resumed: {len(done)} of {len(points)} points from an earlier run")
+    todo = [i for i in range(len(points)) if i not in done]
+    where = "in-process"
+
+    def partial(extra=()):
+        recs = [done[i] for i in range(len(points)) if i in done]
+        return Stress(recs, quick, jobs, timeout, time.perf_counter() - t0, (*notes, *extra), where)
+
+    def record(j, rec):
+        i = todo[j]
+        done[i] = rec
+        if journal is not None:
+            journal.add(keys[i], rec)
+            partial().write(out, heatmap=False)
+
+    try:
+        with _runner(jobs, scheduler, timeout) as run:
+            where = run.where
+            _run(
+                [points[i] for i in todo],
+                run,
+                progress=progress,
+                warm_up=True,
+                bar=bar,
+                record=record,
+            )
+    except (KeyboardInterrupt, SignalExit) as exc:
+        signum = interrupt_signal(exc)
+        if out is None:
+            raise
+        what = (
+            f"interrupted by {signal_name(signum)} after {len(done)} of {len(points)} points; "
+            f"resume with flexdae stress --resume {out}"
+        )
+        partial((what,)).write(out)
+        raise SweepInterrupted(
+            f"stress {what} (wrote {Path(out) / 'stress.csv'}, stress.md)", signum
+        ) from None
+    st = partial()
+    if out is not None:
+        st.write(out)
+    return st
+
+
+JOURNAL = "stress.jsonl"  # the finished points in ``out`` (studies.journal)
+
+
+def interrupt_signal(exc: BaseException) -> int:
+    """The signal behind an interrupt: SIGTERM for a SignalExit, else SIGINT."""
+    import signal
+
+    return getattr(exc, "signum", signal.SIGINT)
+
+
+def signal_name(signum: int) -> str:
+    import signal
+
+    return signal.Signals(signum).name
 
 
 # -- report ----------------------------------------------------------------------------------

@@ -39,6 +39,7 @@ from __future__ import annotations
 import csv
 import logging
 import math
+import signal
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -47,10 +48,12 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import InputError, SolverError
+from flexdae.solve.interrupts import SignalExit
 from flexdae.studies import runner
 from flexdae.studies.compare import ERROR_KEYS, errors, lowpass, lowpass_edge
 from flexdae.studies.grid import RTOLS, TOL_KEY, config_label, expand_grid
 from flexdae.studies.io import csv_value, read_probes_csv
+from flexdae.studies.journal import Journal, SweepInterrupted, arrays, point_key
 from flexdae.studies.loader import import_case
 
 __all__ = [
@@ -458,28 +461,53 @@ def _lost(key, args, why, message, wall) -> dict:
     }
 
 
-def _gather(tasks, case_name, case_file, run, progress, abort=None, bar=False):
+JOURNAL = "workprecision.jsonl"  # the finished points in ``out`` (studies.journal)
+
+
+def _journal_key(key, params, repeat) -> str:
+    """A point by what defines it: reference or grid point, its parameters, repeats."""
+    return point_key("workprecision", key[0], params, repeat)
+
+
+def _gather(tasks, case_name, case_file, run, progress, abort=None, bar=False, journal=None):
     """Run ``tasks`` (list of (key, params, repeat)) on ``run`` (a ``runner.Runner``).
 
     Records by key; a point that times out, whose worker dies twice or that
     raises becomes a record with status "timeout" or "failed".
     ``abort(records)`` is asked after each point (``runner.Runner.map``).
+    With a ``journal`` (``studies.journal.Journal``) the points it holds are not
+    run again and each point that finishes is added to it.
     """
+    have = {}
+    if journal is not None:
+        for key, params, repeat in tasks:
+            rec = journal.done.get(_journal_key(key, params, repeat))
+            if rec is not None:
+                have[key] = arrays(rec, "t", "probes")
+    todo = [task for task in tasks if task[0] not in have]
+    jkeys = {key: _journal_key(key, params, repeat) for key, params, repeat in todo}
 
     def finish(key, rec, done, n):
+        if journal is not None:
+            journal.add(jkeys[key], rec)
         if progress is not None:
             progress({"key": key, "done": done, "total": n, **rec})
 
-    calls = [(key, (case_name, case_file, params, repeat)) for key, params, repeat in tasks]
-    return run.map(
+    if have and abort is not None:
+        stop = abort(have)
+        if stop is not None:
+            raise stop
+    calls = [(key, (case_name, case_file, params, repeat)) for key, params, repeat in todo]
+    records = run.map(
         calls,
         _run_point,
         lost=_lost,
         finish=finish,
-        abort=abort,
+        abort=None if abort is None else (lambda recs: abort({**have, **recs})),
         bar=bar,
         desc=f"work precision {case_name}",
     )
+    return {**have, **records}
 
 
 def _warm_up(module, tasks) -> None:
@@ -540,6 +568,7 @@ def work_precision(
     quick: bool = False,
     progress: Callable[[dict], None] | None = None,
     bar: bool = False,
+    resume: bool = False,
 ) -> WorkPrecision:
     """Run a grid of a case's parameters and measure error against cost.
 
@@ -579,7 +608,11 @@ def work_precision(
         Compared time interval [s] (end None: to the end), e.g. to skip a
         start-up transient. Default: the whole run.
     out : path, optional
-        Write the CSV, plots and report here (``WorkPrecision.write``).
+        Write the CSV, plots and report here (``WorkPrecision.write``), and each
+        point as it finishes to ``workprecision.jsonl`` (``studies.journal``). On
+        SIGINT or SIGTERM the points running are stopped, the CSV and report of the
+        finished ones written (without a finished reference, without errors against
+        it) and ``SweepInterrupted`` raised.
     quick : bool
         Use the case's small grid and base (ignored for what is given).
     progress : callable(dict), optional
@@ -587,6 +620,9 @@ def work_precision(
     bar : bool
         A tqdm progress bar of the points on stderr (when tqdm is installed
         and stderr is a terminal).
+    resume : bool
+        With ``out``: run only the points its ``workprecision.jsonl`` does not hold
+        (a point is its reference or grid role, parameters and repeats).
 
     Returns
     -------
@@ -670,22 +706,122 @@ def work_precision(
             return _no_reference(name, tols, done)
         return None
 
-    with runner.Runner(
-        jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
-    ) as run:
-        if run.forks:
-            _warm_up(case_module, ref_tasks + tasks)
-        # reference first: it is the longest run
-        records = _gather(ref_tasks + tasks, name, case_file, run, progress, abort, bar)
-        reference_obj = ref_given
-        if reference_obj is None:
-            reference_obj = _reference_from_runs(
-                records, ref_tasks, tols, note, name, case_file, run, cutoff_hz, win, progress
+    if resume and out is None:
+        raise InputError("work_precision: resume needs out (the folder of the study to resume)")
+    journal = None if out is None else Journal(Path(out) / JOURNAL, resume=resume, what=name)
+    resumed = [] if journal is None else [t for t in ref_tasks + tasks if _in(journal, t)]
+    notes = list(defaults["notes"])
+    if resumed:
+        notes.append(
+            f"resumed: {len(resumed)} of {len(ref_tasks) + len(tasks)} runs from an earlier study"
+        )
+    where = "in-process"
+    try:
+        with runner.Runner(
+            jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
+        ) as run:
+            where = run.where
+            if run.forks:
+                _warm_up(case_module, [t for t in ref_tasks + tasks if t not in resumed])
+            # reference first: it is the longest run
+            records = _gather(
+                ref_tasks + tasks, name, case_file, run, progress, abort, bar, journal
             )
+            reference_obj = ref_given
+            if reference_obj is None:
+                reference_obj = _reference_from_runs(
+                    records,
+                    ref_tasks,
+                    tols,
+                    note,
+                    name,
+                    case_file,
+                    run,
+                    cutoff_hz,
+                    win,
+                    progress,
+                    journal,
+                )
+    except (KeyboardInterrupt, SignalExit) as exc:
+        if out is None:
+            raise
+        signum = getattr(exc, "signum", signal.SIGINT)
+        done = {
+            key: arrays(journal.done[_journal_key(key, params, n)], "t", "probes")
+            for key, params, n in ref_tasks + tasks
+            if _in(journal, (key, params, n))
+        }
+        what = (
+            f"interrupted by {signal.Signals(signum).name} after {len(done)} of "
+            f"{len(ref_tasks) + len(tasks)} runs; resume with flexdae workprecision "
+            f"{case_file or name} --resume {out} (and the same options)"
+        )
+        ref = ref_given
+        if ref is None:
+            try:
+                ref = _reference_from_runs(
+                    done, ref_tasks, tols, note, name, case_file, None, cutoff_hz, win, None
+                )
+            except (SolverError, KeyError):
+                ref = None
+        runs = _runs_of(points, done)
+        probes, more = _compared_probes(runs, ref) if ref is not None else ((), [])
+        wp = WorkPrecision(
+            case=name,
+            base_params=base_resolved,
+            grid_keys=grid_keys,
+            runs=runs,
+            rows=_rows(runs, ref, probes, grid_keys, win, cutoff_hz),
+            reference=ref,
+            probes=probes,
+            cutoff_hz=float(cutoff_hz),
+            window=win,
+            repeat=repeat,
+            executor=where,
+            elapsed=time.perf_counter() - started,
+            notes=(*notes, *more, what),
+        )
+        wp.write(out)
+        raise SweepInterrupted(
+            f"workprecision {what} (wrote {Path(out) / 'workprecision.csv'}, workprecision.md)",
+            signum,
+        ) from None
 
+    runs = _runs_of(points, records)
+    probes, more = _compared_probes(runs, reference_obj)
+    rows = _rows(runs, reference_obj, probes, grid_keys, win, cutoff_hz)
+    wp = WorkPrecision(
+        case=name,
+        base_params=base_resolved,
+        grid_keys=grid_keys,
+        runs=runs,
+        rows=rows,
+        reference=reference_obj,
+        probes=probes,
+        cutoff_hz=float(cutoff_hz),
+        window=win,
+        repeat=repeat,
+        executor=where,
+        elapsed=time.perf_counter() - started,
+        notes=(*notes, *more),
+    )
+    if out is not None:
+        wp.write(out)
+    return wp
+
+
+def _in(journal, task) -> bool:
+    key, params, repeat = task
+    return _journal_key(key, params, repeat) in journal.done
+
+
+def _runs_of(points, records) -> list[dict]:
+    """The grid's runs from the records by key (points without a record left out)."""
     runs = []
     for i, point in enumerate(points):
-        rec = records[("grid", i)]
+        rec = records.get(("grid", i))
+        if rec is None:
+            continue
         runs.append(
             {
                 "point": point,
@@ -701,45 +837,28 @@ def work_precision(
                 "probes": rec["probes"],
             }
         )
-    probes, notes = _compared_probes(runs, reference_obj)
-    notes = [*defaults["notes"], *notes]
-    rows = _rows(runs, reference_obj, probes, grid_keys, win, cutoff_hz)
-    wp = WorkPrecision(
-        case=name,
-        base_params=base_resolved,
-        grid_keys=grid_keys,
-        runs=runs,
-        rows=rows,
-        reference=reference_obj,
-        probes=probes,
-        cutoff_hz=float(cutoff_hz),
-        window=win,
-        repeat=repeat,
-        executor=run.where,
-        elapsed=time.perf_counter() - started,
-        notes=tuple(notes),
-    )
-    if out is not None:
-        wp.write(out)
-    return wp
+    return runs
 
 
 def _reference_from_runs(
-    records, ref_tasks, tols, note, name, case_file, run, cutoff_hz, win, progress
+    records, ref_tasks, tols, note, name, case_file, run, cutoff_hz, win, progress, journal=None
 ) -> Reference:
     """The tightest successful reference run, with its self-convergence.
 
     ``tols`` are tried tightest first; the self-convergence run is one decade
-    looser than the one that succeeded. Runs not yet made are made here.
+    looser than the one that succeeded. Runs not yet made are made here (none
+    when ``run`` is None: then only those in ``records`` count).
     """
 
-    have = {key[1]: records[key] for key, _, _ in ref_tasks}
+    have = {key[1]: records[key] for key, _, _ in ref_tasks if key in records}
     template = ref_tasks[0][1]
 
     def get(tol):
         if tol not in have:
+            if run is None:  # (an interrupted study: nothing more is run)
+                return {"status": "not run", "message": "not run (interrupted)", "params": {}}
             task = (("ref", tol), {**template, TOL_KEY: tol}, 1)
-            have[tol] = _gather([task], name, case_file, run, progress)[task[0]]
+            have[tol] = _gather([task], name, case_file, run, progress, journal=journal)[task[0]]
         return have[tol]
 
     messages = []
@@ -752,7 +871,7 @@ def _reference_from_runs(
         raise _no_reference(name, tols, [have[t] for t in tols])
     check = get(_decade_looser(tol))
     params = main["params"]
-    check_rtol = check["params"][TOL_KEY]
+    check_rtol = _decade_looser(tol)
     sc = None
     if check["status"] != "ok":
         messages.append(f"self-convergence run at rtol {check_rtol:g}: {check['message']}")
@@ -856,8 +975,9 @@ def _rows(runs, ref: Reference, probes, grid_keys, win, cutoff_hz) -> list[dict]
         tr = tight.get(run["config"])
         for p in probes:
             row = dict(base, probe=p)
-            if run["status"] == "ok":
+            if run["status"] == "ok" and ref is not None:
                 row.update(errors(run["t"], run["probes"][p], ref.t, ref.probes[p], win, cutoff_hz))
+            if run["status"] == "ok":
                 if tr is not None and tr is not run:
                     e = errors(run["t"], run["probes"][p], tr["t"], tr["probes"][p], win, cutoff_hz)
                     row.update(
@@ -865,7 +985,7 @@ def _rows(runs, ref: Reference, probes, grid_keys, win, cutoff_hz) -> list[dict]
                         ti_rms_rel=e["rms_rel"],
                         ti_lp_max_rel=e["lp_max_rel"],
                     )
-            if tr is not None:
+            if tr is not None and ref is not None:
                 d = errors(tr["t"], tr["probes"][p], ref.t, ref.probes[p], win, cutoff_hz)
                 row.update(disc_max_rel=d["max_rel"], disc_lp_max_rel=d["lp_max_rel"])
             for k in _METRIC_KEYS:
@@ -906,7 +1026,15 @@ def _report(wp: WorkPrecision) -> str:
         )
     for n in wp.notes:
         L.append(f"- {n}")
-    L += ["", "## Reference", "", ref.description + ".", ""]
+    L += ["", "## Reference", ""]
+    if ref is None:
+        L += [
+            "Not finished: the study was interrupted before its reference run; the errors "
+            "against it are missing (resume the study to get them).",
+            "",
+        ]
+        return "\n".join(L + _runs_table(wp))
+    L += [ref.description + ".", ""]
     if ref.stats:
         L.append(
             f"Reference cost: {_fmt(ref.stats.get('wall_time'), '.2f')} s IDA, "
@@ -997,7 +1125,13 @@ def _report(wp: WorkPrecision) -> str:
                     cells.append(_pair(r, "ti_max_rel", "ti_lp_max_rel"))
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
-    L += [
+    L += _runs_table(wp)
+    return "\n".join(L)
+
+
+def _runs_table(wp: WorkPrecision) -> list[str]:
+    """The report's table of runs, the points run twice and the failed points."""
+    L = [
         "## Runs",
         "",
         "| configuration | rtol | status | wall [s] | build [s] | post [s] | steps | residuals "
@@ -1033,4 +1167,4 @@ def _report(wp: WorkPrecision) -> str:
             "slower than alone. Compare costs from a `--jobs 1` run when they matter.",
             "",
         ]
-    return "\n".join(L)
+    return L
