@@ -149,6 +149,26 @@ output time that an accepted step has passed. An exception in a callback
 (a force law, the progress callback) is kept and turned into a NaN residual
 too, so IDA stops with the outputs up to there instead of losing them to
 the exception.
+
+Outputs as the run goes. With ``save`` or ``on_flush`` (``flexdae run
+--out``), or when IDA's whole state history would not fit in memory
+(``outputs.estimate``), the outputs come from one ``IDA.step`` per output
+time instead (normal mode, stop time t_end: IDA takes the same steps and
+gives the same states as in one ``IDA.solve`` call, checked bit for bit on
+the slider-crank), each handed to ``outputs.Outputs``, which post-processes
+and flushes them every ``flush_interval`` seconds. That loop costs about 7 us
+per output time more (scikit-sundae's ``step`` call; measured 0.156 -> 0.225
+s of IDA for the 10001 outputs of the default 1N1C run); it is taken only
+where the outputs go somewhere as the run goes.
+
+Interrupts. SIGINT and SIGTERM (``interrupts.catch_interrupts``, installed for
+the integration only) set ``_Watch.signal``; the residual, at its next step
+attempt, gives IDA that attempt's time as its stop time (``ida_native``), so
+the step under way is IDA's last and the outputs up to it come back as from
+any early end (status INTERRUPTED); without ``ida_native`` the residual turns
+NaN instead, and IDA stops at its last accepted step. Resuming
+(``initial=`` results) starts IDA afresh at their last output, made
+consistent again (``consistent_state`` with the elastic coordinates kept).
 """
 
 from __future__ import annotations
@@ -1202,6 +1222,7 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
             watch.fail(out.error)
         wall = time.perf_counter() - wall0 - out.post_time - out.flush_time
         post_time, flushes = out.post_time, run.sink.flushes if run.sink else 0
+        flush_time = out.flush_time
     else:
         end, t_res, Y = _solve_outputs(ida, run)
         if watch.progress is not None and watch.error is None and end.success:
@@ -1209,7 +1230,7 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
         wall = time.perf_counter() - wall0
         t_post = time.perf_counter()
         parts = _postprocess(system, formulation, t_res, Y)
-        post_time, flushes = time.perf_counter() - t_post, 0
+        post_time, flushes, flush_time = time.perf_counter() - t_post, 0, 0.0
 
     n_out = end.rows
     t_last = float(t_out[n_out - 1]) if n_out else float(t_out[0])
@@ -1250,6 +1271,7 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
         "output_loop": "IDA.step per output" if run.stepping else "one IDA.solve",
         "outputs_held": run.hold,
         "flushes": flushes,
+        "flush_time": flush_time,
         "t_reached": t_last,
         # IDA's own statistics (None where ida_native could not reach them)
         **(end.counters or dict.fromkeys(ida_native.COUNTERS)),

@@ -11,9 +11,10 @@ so the results are the same numbers), appends them to the results file
 ``on_flush`` with them, and copies them into the arrays of the final Results
 (``hold``; otherwise only the last row is kept).
 
-A flush is due every ``interval`` seconds of wall time (default
-``FLUSH_INTERVAL``), every ``every`` output times if given, when the raw
-buffer is full (``BUFFER_BYTES`` of states) and at the end. A run killed at
+A flush is due at the first output (so the file exists from the start), then
+every ``interval`` seconds of wall time (default ``FLUSH_INTERVAL``), every
+``every`` output times if given, when the raw buffer is full (``BUFFER_BYTES``
+of states) and at the end. A run killed at
 any moment leaves a file with every output to its last flush.
 
 Memory and disk. ``estimate(system, formulation, T)`` gives the bytes of a
@@ -268,11 +269,11 @@ class Outputs:
         self.Y[k] = y
         self.k = k + 1
         if self.k == self.size or (
-            not k % CLOCK_EVERY
-            and self.sink is not None
-            and time.perf_counter() - self.clock >= self.interval
+            self.sink is not None
+            and not k % CLOCK_EVERY
+            and (not self.n or time.perf_counter() - self.clock >= self.interval)
         ):
-            self.flush()
+            self.flush()  # (the first output at once: the file exists from the start)
 
     @property
     def rows(self) -> int:

@@ -8,7 +8,8 @@ and what they share: ``loader`` (case modules; the repository's ``cases/``
 and ``viz/`` loaded by path), ``runner`` (how points run: in-process, in a
 process pool or on Dask; one process per point with a wall-time limit),
 ``grid`` (parameter grids), ``compare`` (errors against a reference, the
-low-pass), ``io`` (probe CSV files) and ``plots`` (their figures; the only
+low-pass), ``io`` (probe CSV files), ``journal`` (the finished points on disk,
+to resume a study) and ``plots`` (their figures; the only
 module here that imports matplotlib, inside its functions). What a study
 needs of a case (its grid, its sweeps) the case module declares
 (``WORKPRECISION``, ``STRESS_SWEEPS``).
