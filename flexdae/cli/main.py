@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import signal
 import sys
 
+from flexdae.cli.compile import add_compile_command
 from flexdae.cli.mesh import add_mesh_command
 from flexdae.cli.run import add_run_command
 from flexdae.cli.stress import add_stress_command
@@ -20,7 +22,7 @@ __all__ = ["build_parser", "main"]
 
 DESCRIPTION = (
     "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress "
-    "| mesh``."
+    "| mesh | compile``."
 )
 
 
@@ -33,13 +35,24 @@ def build_parser() -> argparse.ArgumentParser:
     add_workprecision_command(sub)
     add_stress_command(sub)
     add_mesh_command(sub)
+    add_compile_command(sub)
     return ap
+
+
+def _show_compile_messages() -> None:
+    """The equations' first-run compile says what it does (``flexdae.dae.compiled``)."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("flexdae: %(message)s"))
+    log = logging.getLogger("flexdae.dae.compiled")
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
 
 
 def main(argv=None) -> int:
     """Run a command; its exit status: 0, 2 for a flexdae error, 130 / 143 when SIGINT /
     SIGTERM stopped it (one line on stderr, no traceback; ``flexdae.solve.interrupts``)."""
     args = build_parser().parse_args(argv)
+    _show_compile_messages()
     try:
         with interrupts.sigterm_raises():
             rc = args.func(args)

@@ -19,9 +19,10 @@ IDA callbacks,
 the index-1 system [[M, Phi_q^T], [Phi_q, 0]] [v'; lam] = [Q; gamma] for
 consistent initial values, and the batched post-processing of many output
 times (``outputs_many``). Every one of them evaluates the equations of
-``flexdae.dae.equations``: compiled by numba (``backend="numba"``, the
-default when numba is installed) or as plain Python loops (``backend="python"``:
-the same numbers, ~100 times slower per call; for a machine without numba).
+``flexdae.dae.equations``: compiled by numba for the parts this model has
+(``backend="numba"``, the default when numba is installed;
+``flexdae.dae.compiled``) or as plain Python loops (``backend="python"``: the
+same numbers, ~100 times slower per call; for a machine without numba).
 """
 
 from __future__ import annotations
@@ -31,12 +32,12 @@ from typing import NamedTuple
 import numpy as np
 
 from flexdae.dae import equations
-from flexdae.dae.arrays import assemble, massless
+from flexdae.dae.arrays import assemble, evaluate, massless
 from flexdae.errors import InputError
 from flexdae.mbs.model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
-# "auto": numba when it imports, else numpy; both run the same source (equations.py)
+# "auto": numba when it imports, else plain Python; both run the same source (dae/equations/)
 BACKENDS = ("auto", "numba", "python")
 
 
@@ -101,13 +102,14 @@ class System:
             raise InputError("backend 'numba' needs numba: pip install 'flexdae[fast]'")
         return "python"
 
-    @staticmethod
-    def equations(backend: str = "auto"):
-        """The module whose functions evaluate the equations: compiled or plain."""
+    def equations(self, backend: str = "auto"):
+        """The module whose functions evaluate this system's equations: compiled for the
+        parts of this model (``flexdae.dae.compiled``: loaded from the cache, or compiled
+        on first use) or plain."""
         if System.resolve_backend(backend) == "numba":
             from flexdae.dae import compiled
 
-            return compiled.jit
+            return compiled.prepare(self.arrays, self.nq, self.layout.size("ggl"))
         return equations
 
     # -- IDA callbacks ------------------------------------------------------------------
@@ -125,11 +127,12 @@ class System:
         y and yp are copied into buffers owned here, so whatever arrays IDA or a
         caller passes (read-only views, slices) the compiled equations see one
         argument type: numba compiles a single specialisation. With numba the
-        set-up calls the residual once, which loads (or compiles) it before any
-        clock starts."""
+        set-up loads (or compiles) the equations before any clock starts."""
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         self.backend_used[formulation] = used
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
+
+        torques, nq = self.arrays.torques, self.nq
 
         def residual(t, y, yp, out):
             f, df, Fg, Fb = inputs(t)
@@ -137,9 +140,12 @@ class System:
             YP[0] = yp
             eq.residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, OUT)
             out[:] = OUT[0]
+            for ia, ib, fn, state in torques:  # M a - Q = 0: -M on theta_a, +M on theta_b
+                M = _torque(fn, state, t, y, ia, ib, nq)
+                out[nq + ia] -= M
+                if ib >= 0:
+                    out[nq + ib] += M
 
-        if used == "numba":
-            residual(0.0, np.zeros(N), np.zeros(N), np.empty(N))
         return residual
 
     def jacobian_function(self, formulation: str, backend: str = "auto"):
@@ -148,15 +154,26 @@ class System:
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         y1, yp1, J1 = np.empty(N), np.empty(N), np.empty((N, N))
 
+        states = [tq for tq in self.arrays.torques if tq[3]]
+        nq = self.nq
+
         def jacobian(t, y, yp, res, cj, JJ):
             _, _, Fg, Fb = inputs(t)
             y1[:] = y
             yp1[:] = yp
             eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, J1)
             JJ[:, :] = J1
+            for ia, ib, fn, _ in states:  # dM/d(angle), dM/d(rate) by central differences
+                dM_da, dM_dr = _torque_slopes(fn, t, y, ia, ib, nq)
+                for row, sign in ((ia, -1.0), (ib, 1.0)):
+                    if row < 0:
+                        continue
+                    JJ[nq + row, ia] += sign * dM_da
+                    JJ[nq + row, nq + ia] += sign * dM_dr
+                    if ib >= 0:
+                        JJ[nq + row, ib] -= sign * dM_da
+                        JJ[nq + row, nq + ib] -= sign * dM_dr
 
-        if used == "numba":
-            jacobian(0.0, np.zeros(N), np.zeros(N), None, 1.0, np.empty((N, N)))
         return jacobian
 
     def make_residual(self, formulation: str):
@@ -173,7 +190,29 @@ class System:
         A = self.arrays
         t = np.atleast_1d(np.asarray(t, float))
         f, df, ddf, Fg, Fb = A.inputs(t)
-        return eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
+        out = eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
+        if A.torques:
+            out = (*out[:2], out[2] + self.torque_forces(t, Q, V)[0], *out[3:])
+        return out
+
+    def torque_forces(self, t, Q, V) -> tuple[np.ndarray, np.ndarray]:
+        """The generalized forces (T, nq) of the applied torques at the times t (T,) and
+        states Q, V (T, nq), and their power (T,) [W]: M (w_a - w_b) summed."""
+        t = np.atleast_1d(np.asarray(t, float))
+        G = np.zeros((t.size, self.nq))
+        power = np.zeros(t.size)
+        for ia, ib, fn, state in self.arrays.torques:
+            rate = V[:, ia] - (V[:, ib] if ib >= 0 else 0.0)
+            if state:
+                angle = Q[:, ia] - (Q[:, ib] if ib >= 0 else 0.0)
+                M = np.array([float(fn(tk, a, w)) for tk, a, w in zip(t, angle, rate)])
+            else:
+                M = evaluate(fn, t, ())
+            G[:, ia] += M
+            if ib >= 0:
+                G[:, ib] -= M
+            power += M * rate
+        return G, power
 
     def terms(self, t, q, v=None) -> StateTerms:
         """M, Phi_q, Q, gamma and Phi at one state (v = 0 if not given), from one
@@ -215,6 +254,7 @@ class System:
         q = np.ascontiguousarray(q, dtype=float)
         zero = np.zeros_like(q)
         Jx, _ = equations.body_jacobians(A.I, A.R, A.Z, q, zero, zero)
+        equations.add_nl_tangents(Jx, A.I, A.R, q)
         Kt = np.zeros((self.nq, self.nq))
         for name in self.layout.bodies:
             f = self.layout.elastic_coordinates(name)
@@ -319,13 +359,38 @@ class System:
         Q, V = _owned(Q), _owned(V)
         _, _, _, Fg, Fb = A.inputs(np.asarray(t, float))
         Fvar = Fg - A.F_const[None, :]
-        return eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
+        p_applied, p_damping = eq.powers(A.I, A.R, A.Z, Q, V, Fvar, Fb)
+        if A.torques:
+            p_applied = p_applied + self.torque_forces(t, Q, V)[1]
+        return p_applied, p_damping
 
     def energy(self, q, v) -> dict:
         """Kinetic, strain and potential (of conservative applied forces) energy [J]."""
         Q, V = np.asarray(q, float)[None], np.asarray(v, float)[None]
         o = self.outputs_many(np.zeros(1), Q, V, backend="python")
         return {k: float(o[k][0]) for k in ("kinetic", "strain", "potential")}
+
+
+def _torque(fn, state: bool, t: float, y, ia: int, ib: int, nq: int) -> float:
+    """M of one applied torque at time t and state y (q then v): M(t), or M(t, angle,
+    rate) of the relative angle theta_a - theta_b and its rate (b = -1: the ground)."""
+    if not state:
+        return float(fn(t))
+    angle = y[ia] - (y[ib] if ib >= 0 else 0.0)
+    rate = y[nq + ia] - (y[nq + ib] if ib >= 0 else 0.0)
+    return float(fn(t, angle, rate))
+
+
+def _torque_slopes(fn, t: float, y, ia: int, ib: int, nq: int) -> tuple[float, float]:
+    """dM/d(angle), dM/d(rate) of a state-dependent torque by central differences
+    (steps 1e-7 of the value's size, at least 1e-7: rad, rad/s)."""
+    angle = y[ia] - (y[ib] if ib >= 0 else 0.0)
+    rate = y[nq + ia] - (y[nq + ib] if ib >= 0 else 0.0)
+    ha = 1e-7 * max(1.0, abs(angle))
+    hr = 1e-7 * max(1.0, abs(rate))
+    dM_da = (float(fn(t, angle + ha, rate)) - float(fn(t, angle - ha, rate))) / (2 * ha)
+    dM_dr = (float(fn(t, angle, rate + hr)) - float(fn(t, angle, rate - hr))) / (2 * hr)
+    return dM_da, dM_dr
 
 
 def _owned(X) -> np.ndarray:

@@ -4,11 +4,13 @@ A scene pays only for the forces it adds: gravity is not implied.
 
 Each force resolves to data (bodies, points, parameters); its generalized
 force, Jacobian, potential and power are written once, with every other
-term of the equations, in ``flexdae.dae.equations``.
+term of the equations, in ``flexdae.dae.equations``; each resolved force names its
+``kind``, the packer of ``flexdae.dae.arrays.PACKERS`` that lays it out.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 
 import numpy as np
@@ -24,6 +26,8 @@ from flexdae.errors import (
     check_vector,
 )
 from flexdae.mbs.bodies import PointKinematics
+
+log = logging.getLogger(__name__)
 
 
 class Force:
@@ -101,6 +105,8 @@ class _Gravity:
     """Resolved gravity: per body (index, mass, c0, C, n_coords); equations in
     flexdae.dae.equations (a point force m g at each body's mass centre)."""
 
+    kind = "gravity"  # what flexdae.dae.arrays packs it as (its PACKERS)
+
     def __init__(self, name, g, items):
         self.name, self.g = name, g
         self.items = [(i, b.inv.mass, b.inv.c0, b.inv.C, b.n_coords) for i, b in items]
@@ -146,6 +152,8 @@ class PointForce(Force):
 class _PointForce:
     """Resolved point force: body index, point, F(t) and its frame."""
 
+    kind = "point_force"
+
     def __init__(self, name, i, kin, fn, body_frame):
         self.name, self.i, self.kin, self.fn, self.body_frame = name, i, kin, fn, body_frame
         self.bodies = [i]
@@ -153,6 +161,8 @@ class _PointForce:
 
 class _ConstantPointForce(_PointForce):
     """A constant force in the global frame: conservative, V = -f . r_P(x)."""
+
+    kind = "constant_point_force"
 
 
 class SpringDamper(Force):
@@ -167,7 +177,7 @@ class SpringDamper(Force):
     b : (body_name, point), or ``ground=(x, y)``
     stiffness : float [N/m]
     damping : float [N s/m]
-    free_length : float [m]; default: the initial distance.
+    free_length : float [m]; default: the initial distance (logged, with its value).
     """
 
     def __init__(
@@ -206,6 +216,8 @@ class _SpringDamper:
     """Resolved spring-damper: its ends (body index, point), parameters and free length
     (the initial distance unless given)."""
 
+    kind = "spring"
+
     def __init__(self, spec, ends):
         self.name = spec.name
         self.k, self.c, self.ground = spec.k, spec.c, spec.ground
@@ -220,6 +232,11 @@ class _SpringDamper:
             ]
             other = r[1] if len(r) == 2 else self.ground
             self.l0 = float(np.linalg.norm(r[0] - other))
+            log.info(
+                "force %r: no free_length given; it is the initial distance, %.6g m",
+                self.name,
+                self.l0,
+            )
 
 
 class TorsionalSpringDamper(Force):
@@ -255,6 +272,83 @@ class TorsionalSpringDamper(Force):
 class _Torsional:
     """Resolved torsional spring-damper on theta_a - theta_b: bodies (index, n_coords)."""
 
+    kind = "torsion"
+
     def __init__(self, name, k, c, a0, idx):
         self.name, self.k, self.c, self.a0, self.idx = name, k, c, a0, idx
         self.bodies = [i for i, _ in idx]
+
+
+class Torque(Force):
+    """An applied moment about +Z on a body, or between two bodies.
+
+    The moment acts on the frame's angle: +M on ``body`` and, with ``reaction``,
+    -M on that body (a motor or actuator between two links; without it, the
+    reaction is on the ground). It does work M (w_body - w_reaction); it has no
+    potential (its work is in ``Results.energy``'s applied work).
+
+    Parameters
+    ----------
+    name : str
+    body : str
+        The body the moment +M acts on.
+    torque : float, callable t -> M, or callable (t, angle, rate) -> M
+        [N m]. A constant, a function of time, or of time and the relative angle
+        theta_body - theta_reaction [rad] and its rate [rad/s] (e.g. a motor's
+        torque-speed line). Its value is checked at t = 0 before any integration.
+    reaction : str, optional
+        The body the opposite moment acts on (default: the ground).
+    """
+
+    def __init__(self, name, body: str, torque, *, reaction: str | None = None):
+        self.name = check_name("Torque", name)
+        part = f"torque {name!r}"
+        for what, b in (("body", body), ("reaction", reaction)):
+            if not (isinstance(b, str) or (what == "reaction" and b is None)):
+                raise InputError(f"{part}: {what} must be a body name, got {b!r}")
+        self.body, self.reaction = body, reaction
+        if callable(torque):
+            n = _positional_count(torque)
+            if n not in (1, 3):
+                raise InputError(
+                    f"{part}: torque must be a number, a function of t, or a function of "
+                    f"(t, angle, rate); got a callable of {n} positional parameters"
+                )
+            self.fn, self.state = torque, n == 3
+            args = (0.0, 0.0, 0.0) if self.state else (0.0,)
+            check_number(part, "torque(t = 0)", torque(*args))
+        else:
+            value = check_number(part, "torque", torque)
+            self.fn, self.state = (lambda t, v=value: v), False
+        self.constant = not callable(torque)
+
+    def resolve(self, bodies):
+        idx = []
+        for n in (self.body, self.reaction):
+            if n is None:
+                continue
+            if n not in bodies:
+                raise ModelError(f"torque {self.name!r}: no body {n!r} (bodies: {sorted(bodies)})")
+            idx.append(bodies[n][0])
+        return _Torque(self.name, idx, self.fn, self.state)
+
+
+class _Torque:
+    """Resolved torque: body indices (on, reaction or none), M(t) or M(t, angle, rate)."""
+
+    kind = "torque"
+
+    def __init__(self, name, idx, fn, state):
+        self.name, self.idx, self.fn, self.state = name, idx, fn, state
+        self.bodies = list(idx)
+
+
+def _positional_count(fn) -> int:
+    import inspect
+
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # a builtin without a signature: a function of t
+        return 1
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(1 for p in sig.parameters.values() if p.kind in kinds and p.default is p.empty)
