@@ -193,7 +193,7 @@ def test_a_second_ctrl_c_aborts_at_once_and_the_file_keeps_its_last_flush(tmp_pa
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr, stderr
-    assert "stopped by SIGINT (aborted" in stderr
+    assert stderr.startswith("flexdae: aborted by a second SIGINT")
     res = fd.Results.load(out / "results.h5")
     assert res.status is Status.INTERRUPTED and res.t.size == 1  # the first flush only
     assert record(out)["status"] == "running"

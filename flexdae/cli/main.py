@@ -53,6 +53,9 @@ def main(argv=None) -> int:
     SIGTERM stopped it (one line on stderr, no traceback; ``flexdae.solve.interrupts``)."""
     args = build_parser().parse_args(argv)
     _show_compile_messages()
+    interrupts.abort_exits(
+        "flexdae: aborted by a second {name}: files in progress keep their last flush"
+    )
     try:
         with interrupts.sigterm_raises():
             rc = args.func(args)

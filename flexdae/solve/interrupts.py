@@ -5,8 +5,9 @@ the duration of a ``with`` block and restores the previous ones after it.
 The first signal only records itself (``Interrupts.signum``); the code in the
 block looks at it when it can stop cleanly (``flexdae.solve.ida`` between IDA
 steps). A second signal aborts at once: SIGINT raises ``KeyboardInterrupt``,
-SIGTERM ``SignalExit``, except inside ``Interrupts.critical()`` (a flush of
-the outputs to disk), which is finished first.
+SIGTERM ``SignalExit`` (or, on the command line, ``abort_exits``: the process
+ends), except inside ``Interrupts.critical()`` (a flush of the outputs to
+disk), which is finished first.
 
 Handlers are installed only in the main thread of the main interpreter
 (Python delivers signals there only; a Dask worker runs ``simulate`` in
@@ -21,10 +22,19 @@ the block, so it is never lost.
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 
-__all__ = ["SIGNALS", "Interrupts", "SignalExit", "catch_interrupts", "exit_code", "sigterm_raises"]
+__all__ = [
+    "SIGNALS",
+    "Interrupts",
+    "SignalExit",
+    "abort_exits",
+    "catch_interrupts",
+    "exit_code",
+    "sigterm_raises",
+]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -45,7 +55,26 @@ def exit_code(signum: int) -> int:
     return 128 + int(signum)
 
 
+_EXIT_LINE: list[str] = []  # set by ``abort_exits``: a second signal ends the process
+
+
+def abort_exits(line: str) -> None:
+    """Make a second signal end the process at once (``os._exit(128 + signum)``) after
+    writing ``line`` (``{name}``: the signal's name) to stderr, instead of raising.
+
+    The command line's choice: an exception raised at an arbitrary point of the
+    program can land inside a compiled extension's call back into Python (numba
+    loading a cached kernel turned the KeyboardInterrupt into a SystemError with a
+    traceback); ending the process leaves every file as after its last flush, as
+    kill -9 does, which they are written to survive."""
+    _EXIT_LINE[:] = [line]
+
+
 def _abort(signum: int):
+    if _EXIT_LINE:
+        name = signal.Signals(signum).name
+        os.write(2, (_EXIT_LINE[0].format(name=name) + "\n").encode())
+        os._exit(exit_code(signum))
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
     raise SignalExit(signum)
