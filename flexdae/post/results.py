@@ -677,18 +677,26 @@ class ResultsWriter:
     def __init__(self, h, path: str):
         self.h = h
         self.path = path
+        self.part = None  # the temporary name of a new file until its first rows are in
         self.rows = int(h.attrs.get("rows", 0))
         self.segments = json.loads(h.attrs.get("segments", "[]"))
 
     @classmethod
     def create(cls, path, head: Results) -> ResultsWriter:
-        """A new file (an existing one is replaced) for the run of ``head``."""
+        """A new file (an existing one is replaced) for the run of ``head``.
+
+        It is made under a temporary name beside ``path`` and renamed to it once its
+        layout and first rows are flushed (``append``): a process killed while HDF5
+        lays out the file (measured: 1 of 30 kill -9 at random times landed there and
+        left an unreadable 96-byte file) leaves no ``path`` rather than a broken or an
+        empty one."""
         import h5py
 
         from flexdae import __version__
 
         name = os.fspath(path)
-        h = h5py.File(name, "w")
+        part = os.path.join(os.path.dirname(name), f".{os.path.basename(name)}.part")
+        h = h5py.File(part, "w")
         try:
             h.attrs["schema_version"] = SCHEMA_VERSION
             h.attrs["formulation"] = head.formulation
@@ -734,6 +742,7 @@ class ResultsWriter:
             for grp in ("drift", "energy"):
                 h.require_group(grp)
             writer = cls(h, name)
+            writer.part = part
             writer._mark_running(float(head.t[0]) if head.t.size else math.nan)
             return writer
         except BaseException:
@@ -820,6 +829,13 @@ class ResultsWriter:
         h.attrs["rows"] = self.rows
         self._set_message()
         self.flush()
+        self._born()
+
+    def _born(self) -> None:
+        """A new file takes its name (the open file keeps its descriptor)."""
+        if self.part is not None:
+            os.replace(self.part, self.path)
+            self.part = None
 
     def flush(self) -> None:
         """HDF5's flush, then the operating system's (fsync), so a crash keeps it."""
@@ -850,6 +866,7 @@ class ResultsWriter:
         h.attrs["segments"] = json.dumps(self.segments, default=float)
         h.attrs["complete"] = True
         self.flush()
+        self._born()
 
     def close(self) -> None:
         if self.h.id.valid:
