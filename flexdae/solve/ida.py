@@ -152,14 +152,18 @@ the exception.
 
 Outputs as the run goes. With ``save`` or ``on_flush`` (``flexdae run
 --out``), or when IDA's whole state history would not fit in memory
-(``outputs.estimate``), the outputs come from one ``IDA.step`` per output
-time instead (normal mode, stop time t_end: IDA takes the same steps and
-gives the same states as in one ``IDA.solve`` call, checked bit for bit on
-the slider-crank), each handed to ``outputs.Outputs``, which post-processes
-and flushes them every ``flush_interval`` seconds. That loop costs about 7 us
-per output time more (scikit-sundae's ``step`` call; measured 0.156 -> 0.225
-s of IDA for the 10001 outputs of the default 1N1C run); it is taken only
-where the outputs go somewhere as the run goes.
+(``outputs.estimate``), the outputs are handed to ``outputs.Outputs``, which
+post-processes and flushes them every ``flush_interval`` seconds. They come
+from one ``IDA.solve`` call until the first flush is due: the residual then
+gives IDA the time of the step attempt under way as its stop time (the step
+sequence does not change), and from there one ``IDA.step`` per output time
+(normal mode, stop time t_end) with IDA's memory as it was
+(``ida_native.continue_after_solve``, no re-initialization): the same steps
+and states as one ``IDA.solve`` over the grid, checked bit for bit on the
+1N1C and Nodal slider-crank with flushes by time and by count. A run shorter
+than the interval costs nothing more; after the first flush each output
+costs about 7.8 us more (scikit-sundae's ``step`` call: the default 1N1C
+run's 10001 outputs took 0.185 s of IDA stepped against 0.107 s solved).
 
 Interrupts. SIGINT and SIGTERM (``interrupts.catch_interrupts``, installed for
 the integration only) set ``_Watch.signal``; the residual, at its next step
@@ -701,6 +705,8 @@ def simulate(
                 watch.beyond(y)
             if watch.signal is not None and not watch.stopping:
                 watch.request_stop(t)  # a signal: IDA stops once it reaches t
+            if watch.pausing and (t >= watch.pause_t or time.perf_counter() >= watch.pause_at):
+                watch.request_pause(t)  # a flush is due: IDA.solve returns at t
         if watch.stop:
             out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
@@ -863,6 +869,19 @@ class _Watch:
         self.signal = None  # the signal that asked the run to stop (interrupts)
         self.stopping = False  # IDA was told to stop for it
         self.native = None  # IDA's memory (ida_native) of the current initialization
+        # a pause of IDA.solve for a flush (_step_outputs): at the first step attempt
+        # past time pause_t or wall-clock time pause_at
+        self.pausing, self.paused = False, False
+        self.pause_t = self.pause_at = np.inf
+
+    def request_pause(self, t: float) -> None:
+        """From the residual: IDA.solve returns once IDA reaches t (its stop time)."""
+        self.pausing = False
+        try:
+            self.native.set_stop_time(t)
+            self.paused = True
+        except (AttributeError, ValueError, OSError):  # no pause: IDA.solve goes on to t_end
+            pass
 
     def on_signal(self, signum: int) -> None:
         """The first SIGINT or SIGTERM (``interrupts.Interrupts.listeners``)."""
@@ -1096,11 +1115,19 @@ def _counters(native) -> dict | None:
 
 
 def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
-    """One ``IDA.step`` per output time (normal mode, stop time t_end: the same steps
-    and states as one ``IDA.solve`` call), each output handed to ``out`` (which
-    flushes them as it goes), until t_end, a failure, the divergence bound or a
-    signal. After the bound tripped in the residual IDA is restarted at its last
-    step and the bound checked at each output, as ``_by_outputs`` does."""
+    """The outputs handed to ``out`` (which flushes them as it goes) until t_end, a
+    failure, the divergence bound or a signal.
+
+    First one ``IDA.solve`` call, which the residual pauses (IDA's stop time at the
+    step attempt under way) when a flush is due: ``out``'s interval of wall time or
+    its buffer of output times; then, from where it paused, one ``IDA.step`` per
+    output time (normal mode, stop time t_end), IDA going on as it was
+    (``ida_native.continue_after_solve``: no re-initialization). Either way IDA
+    takes the steps of one ``IDA.solve`` call over the whole grid, and gives the
+    same states; a run shorter than the interval costs nothing more. Without
+    ``ida_native``, ``IDA.step`` from the start. After the bound tripped in the
+    residual IDA is restarted at its last step and the bound checked at each
+    output, as ``_by_outputs`` does."""
     t_out, watch = run.t_out, run.watch
     T, t_end = t_out.size, float(t_out[-1])
     native = _tune(ida, t_out[0], run.y0, run.yp0, watch)
@@ -1111,9 +1138,25 @@ def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
     r = None
     times, step, add = t_out.tolist(), ida.step, out.add  # ~1 us less per output
     check, report = False, watch.progress is not None
-    add(t_reached, run.y0)
-    k = 1
-    while k < T and watch.signal is None and out.error is None:
+    add(t_reached, run.y0)  # flushed at once: the file exists from the start
+    k, go_on = 1, True
+    if T > 2 and native is not None and native.can_continue:
+        k, sol = _solve_until_flush(ida, run, out)
+        native = watch.native
+        t_reached, y, yp = float(sol.t[-1]), sol.y[-1], sol.yp[-1]
+        njev += int(sol.njev)
+        if watch.paused and sol.success and k < T and watch.signal is None:
+            watch.paused = False
+            if not native.continue_after_solve():  # (not expected: IDA restarts there)
+                native = _tune(ida, t_reached, y, yp, watch)
+        elif not sol.success and watch.armed and watch.tripped and watch.error is None:
+            before = _counters(native)
+            watch.armed, watch.tripped, watch.stop = False, False, False
+            check = watch.flex  # the bound at each output from here
+            native = _tune(ida, t_reached, y, yp, watch)
+        else:  # the end: t_end, a failure or a signal
+            success, message, go_on = bool(sol.success), sol.message, False
+    while go_on and k < T and watch.signal is None and out.error is None:
         tk = times[k]
         r = step(tk, "normal", t_end)
         if r.success and r.t == tk and not watch.stop:
@@ -1140,6 +1183,28 @@ def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
         watch.fail(out.error)
     counters = _counters(native) if before is None else _add_counters(before, _counters(native))
     return _End(out.rows, t_reached, success, message, njev, counters, diverged, y, yp)
+
+
+def _solve_until_flush(ida, run: _Run, out: outputs.Outputs) -> tuple[int, _Solution]:
+    """``IDA.solve`` over the grid until the first flush is due (``_step_outputs``);
+    its outputs handed to ``out``. Returns the output times integrated and IDA's
+    rows (the last one where it stopped)."""
+    t_out, watch = run.t_out, run.watch
+    T = t_out.size
+    if out.size < T - 1:  # the buffer of output times
+        watch.pause_t = float(t_out[out.size])
+    if out.sink is not None:
+        watch.pause_at = time.perf_counter() + out.interval
+    watch.pausing = np.isfinite(watch.pause_t) or np.isfinite(watch.pause_at)
+    try:
+        sol = _solve(ida, t_out, run.y0, run.yp0, watch)
+    finally:
+        watch.pausing = False
+    n = min(int(np.searchsorted(t_out, sol.t[-1], side="right")), T)
+    while n > 0 and sol.t[n - 1] != t_out[n - 1]:
+        n -= 1  # the last row fell on no output time (a stop time, a failure)
+    out.extend(sol.t[1:n], sol.y[1:n])
+    return n, sol
 
 
 def _solve_outputs(ida, run: _Run) -> tuple[_End, np.ndarray, np.ndarray]:

@@ -3,8 +3,9 @@
 scikit-sundae sets IDA's tolerances, orders and step bounds, but not its
 step-size controller (``IDASetEtaMax``, ``IDASetDeltaCjLSetup``), nor a stop
 time in the middle of a solve (``IDASetStopTime``, with which a signal stops
-a run at its next step), and it reports no counters beyond residual and
-Jacobian calls. Both are plain C
+a run at its next step, or a flush of the outputs pauses it), nor going on with
+``IDA.step`` after ``IDA.solve`` returned (``Native.continue_after_solve``), and
+it reports no counters beyond residual and Jacobian calls. Both are plain C
 calls on IDA's memory block, in the SUNDIALS library that the scikit-sundae
 wheel ships (``scikit_sundae.libs/libsundials_ida-*.so``). scikit-sundae keeps
 the pointer to that block in a private field of its Cython ``IDA`` object.
@@ -50,9 +51,11 @@ _FUNCTIONS = {
 }
 # scikit-sundae 1.2's Cython object: PyObject_HEAD (reference count, type), the
 # table of its cdef methods, then its 15 fields in declaration order, the first
-# two ``void* mem`` and ``SUNContext ctx``: 18 words in all
+# two ``void* mem`` and ``SUNContext ctx``, the last ``object _initialized`` (a
+# Python bool: True after init_step, False after solve): 18 words in all
 _WORD = ctypes.sizeof(_VOID)
 _MEM_OFFSET, _CTX_OFFSET, _OBJECT_SIZE = 3 * _WORD, 4 * _WORD, 18 * _WORD
+_INITIALIZED_OFFSET = 17 * _WORD
 
 
 @functools.cache
@@ -79,8 +82,36 @@ def _library():
 class Native:
     """IDA's memory block of one scikit-sundae ``IDA``, with the calls flexdae makes on it."""
 
-    def __init__(self, lib, mem: int):
+    def __init__(self, lib, mem: int, cy=None):
         self._lib, self._mem = lib, mem
+        self._cy = cy  # scikit-sundae's object, if its ``_initialized`` field checked out
+
+    @property
+    def can_continue(self) -> bool:
+        """Whether ``continue_after_solve`` can work (the field checked out)."""
+        return self._cy is not None
+
+    def continue_after_solve(self) -> bool:
+        """Let ``IDA.step`` go on from where ``IDA.solve`` returned (at a stop time),
+        with IDA's history, order and step as they are; False if not possible.
+
+        ``IDA.solve`` marks its object uninitialized when it returns, so that ``step``
+        would demand an ``init_step`` (IDAReInit: order 1, a new first step). IDA's
+        memory is intact, though: this sets the mark back (the Python bool in the
+        object's last field, with its reference counts), after checking that it
+        holds False, as ``solve`` leaves it (``attach`` saw True after init_step)."""
+        if self._cy is None:
+            return False
+        addr = id(self._cy) + _INITIALIZED_OFFSET
+        current = ctypes.c_void_p.from_address(addr).value
+        if current == id(True):
+            return True
+        if current != id(False):
+            return False
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(True))
+        ctypes.c_void_p.from_address(addr).value = id(True)
+        ctypes.pythonapi.Py_DecRef(ctypes.py_object(False))
+        return True
 
     def _set(self, name: str, value: float) -> None:
         flag = getattr(self._lib, name)(self._mem, value)
@@ -120,7 +151,8 @@ _WHY: set[str] = set()
 
 def attach(ida) -> Native | None:
     """The ``Native`` of a scikit-sundae ``IDA`` whose ``init_step`` has run, or None
-    (logged once per reason) when its memory cannot be proven (module docstring)."""
+    (logged once per reason) when its memory cannot be proven (module docstring);
+    ``continue_after_solve`` only if its ``_initialized`` field holds True then."""
     lib, why = _library()
     if lib is None:
         return _unavailable(why)
@@ -136,7 +168,8 @@ def attach(ida) -> Native | None:
     ctx = ctypes.c_void_p.from_address(base + _CTX_OFFSET).value
     if not mem or not ctx or ctypes.c_void_p.from_address(mem).value != ctx:
         return _unavailable("the IDA memory field of scikit-sundae's object did not check out")
-    return Native(lib, mem)
+    initialized = ctypes.c_void_p.from_address(base + _INITIALIZED_OFFSET).value == id(True)
+    return Native(lib, mem, cy if initialized else None)
 
 
 def _unavailable(why: str) -> None:

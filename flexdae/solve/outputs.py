@@ -1,10 +1,11 @@
 """Where a run's outputs go while it runs: memory, a results file, a callback.
 
-``flexdae.solve.ida`` integrates output time by output time when the outputs
-go somewhere as the run goes (``simulate(..., save=path)`` or ``on_flush``),
-or when holding IDA's whole state history would not fit in memory, and hands
-each integrated state to ``Outputs.add``. ``Outputs`` keeps the raw states of
-the rows not yet post-processed and, when a flush is due, post-processes them
+When the outputs go somewhere as the run goes (``simulate(..., save=path)``
+or ``on_flush``), or when holding IDA's whole state history would not fit in
+memory, ``flexdae.solve.ida`` hands each integrated state to ``Outputs.add``
+(``Outputs.extend`` for the rows of an ``IDA.solve`` call paused for a flush).
+``Outputs`` keeps the raw states of the rows not yet post-processed and, when
+a flush is due, post-processes them
 (``ida._postprocess``: the same per-row computations as one call at the end,
 so the results are the same numbers), appends them to the results file
 (``post.results.ResultsWriter``: flushed to disk each time), calls
@@ -274,6 +275,19 @@ class Outputs:
             and (not self.n or time.perf_counter() - self.clock >= self.interval)
         ):
             self.flush()  # (the first output at once: the file exists from the start)
+
+    def extend(self, t, Y) -> None:
+        """Many integrated outputs at once (``IDA.solve``'s rows): flushed when the
+        buffer is full, and once at the end if a flush is due."""
+        for i in range(len(t)):
+            k = self.k
+            self.t[k] = t[i]
+            self.Y[k] = Y[i]
+            self.k = k + 1
+            if self.k == self.size:
+                self.flush()
+        if self.sink is not None and time.perf_counter() - self.clock >= self.interval:
+            self.flush()
 
     @property
     def rows(self) -> int:
