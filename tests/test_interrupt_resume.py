@@ -236,6 +236,22 @@ def test_simulate_returns_or_raises_the_partial_results_of_an_interrupt(streamed
     assert "initial=err.results" in str(err)
 
 
+@pytest.mark.parametrize("flush", [{"flush_outputs": 77}, {"flush_interval": 1e-3}])
+def test_flushing_does_not_change_the_integration(flush):
+    """Outputs handed on as the run goes (IDA.solve paused at a flush, then IDA.step
+    with IDA as it was) are those of one IDA.solve over the grid, bit for bit."""
+    model = sc.build(coords="1N1C")
+    plain = fd.simulate(model, 0.02, dt_out=1e-5)
+    chunks = []
+    res = fd.simulate(model, 0.02, dt_out=1e-5, on_flush=chunks.append, **flush)
+    assert res.stats["flushes"] > 3 and plain.stats["output_loop"] == "one IDA.solve"
+    assert res.stats["steps"] == plain.stats["steps"]
+    assert res.stats["accepted_steps"] == plain.stats["accepted_steps"]
+    for k in ("t", "q", "v", "lam", "mu"):
+        np.testing.assert_array_equal(getattr(res, k), getattr(plain, k), err_msg=k)
+    np.testing.assert_array_equal(np.concatenate([c.q for c in chunks]), plain.q)
+
+
 def test_simulate_in_a_thread_installs_no_handler():
     """Dask workers run simulate in threads, where Python refuses signal handlers."""
     model = sc.build(coords="1N1C")

@@ -298,7 +298,8 @@ class Outputs:
         if not self.k:
             return
         t0 = time.perf_counter()
-        parts = self.postprocess(self.t[: self.k].copy(), self.Y[: self.k])
+        # copies: the results' q, v, mu are views of the states, and the buffer is reused
+        parts = self.postprocess(self.t[: self.k].copy(), self.Y[: self.k].copy())
         t1 = time.perf_counter()
         first = self.n == 0
         if self.hold:
