@@ -279,11 +279,13 @@ class Outputs:
     def extend(self, t, Y) -> None:
         """Many integrated outputs at once (``IDA.solve``'s rows): flushed when the
         buffer is full, and once at the end if a flush is due."""
-        for i in range(len(t)):
-            k = self.k
-            self.t[k] = t[i]
-            self.Y[k] = Y[i]
-            self.k = k + 1
+        i, n = 0, len(t)
+        while i < n:
+            m = min(n - i, self.size - self.k)
+            self.t[self.k : self.k + m] = t[i : i + m]
+            self.Y[self.k : self.k + m] = Y[i : i + m]
+            self.k += m
+            i += m
             if self.k == self.size:
                 self.flush()
         if self.sink is not None and time.perf_counter() - self.clock >= self.interval:
