@@ -9,6 +9,7 @@ import sys
 
 from flexdae.cli.compile import add_compile_command
 from flexdae.cli.mesh import add_mesh_command
+from flexdae.cli.replot import add_replot_command
 from flexdae.cli.run import add_run_command
 from flexdae.cli.stress import add_stress_command
 from flexdae.cli.study import add_study_commands
@@ -22,7 +23,7 @@ __all__ = ["build_parser", "main"]
 
 DESCRIPTION = (
     "Command line: ``flexdae run | modes | study | animate | plot | workprecision | stress "
-    "| mesh | compile``."
+    "| mesh | replot | compile``."
 )
 
 
@@ -35,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_workprecision_command(sub)
     add_stress_command(sub)
     add_mesh_command(sub)
+    add_replot_command(sub)
     add_compile_command(sub)
     return ap
 
