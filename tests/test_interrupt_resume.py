@@ -464,7 +464,9 @@ def _interrupt_and_resume(tmp_path, command: list[str], journal: str, total: int
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
-    assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr, stderr
+    # the last line says it (the heat map of these points without data warns above it)
+    assert "Traceback" not in stderr, stderr
+    stderr = stderr.strip().splitlines()[-1]
     assert f"--resume {out}" in stderr
     done = len(_log(out / journal))
     assert 3 <= done < total
