@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import signal
 
 import numpy as np
 
@@ -80,6 +81,16 @@ class RunInterrupted(KeyboardInterrupt):
         self.results = results
         self.t = t
         self.signal = signal
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A study (``flexdae.studies``) stopped by SIGINT or SIGTERM after writing its
+    partial outputs; a KeyboardInterrupt, as ``RunInterrupted``. ``signum`` is the
+    signal, the message says what was written and how to resume."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
 
 
 class OutputError(FlexdaeError):

@@ -15,9 +15,8 @@ from flexdae.cli.stress import add_stress_command
 from flexdae.cli.study import add_study_commands
 from flexdae.cli.viz import add_export_commands
 from flexdae.cli.workprecision import add_workprecision_command
-from flexdae.errors import FlexdaeError, RunInterrupted
+from flexdae.errors import FlexdaeError, RunInterrupted, SweepInterrupted
 from flexdae.solve import interrupts
-from flexdae.studies.journal import SweepInterrupted
 
 __all__ = ["build_parser", "main"]
 

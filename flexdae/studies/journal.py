@@ -11,8 +11,8 @@ cut short by a crash is ignored. Arrays in a record (a work-precision point's
 output times and probe histories) are written as lists of floats (JSON keeps
 every bit of a float) and read back as arrays (``arrays``).
 
-``SweepInterrupted`` is what a study raises after a signal stopped it and its
-partial outputs were written.
+``SweepInterrupted`` (``flexdae.errors``, re-exported here) is what a study
+raises after a signal stopped it and its partial outputs were written.
 """
 
 from __future__ import annotations
@@ -20,28 +20,15 @@ from __future__ import annotations
 import json
 import logging
 import os
-import signal
 from pathlib import Path
 
 import numpy as np
 
-from flexdae.errors import InputError
+from flexdae.errors import InputError, SweepInterrupted
 
 __all__ = ["Journal", "SweepInterrupted", "arrays", "point_key"]
 
 logger = logging.getLogger(__name__)
-
-
-class SweepInterrupted(KeyboardInterrupt):
-    """A study stopped by SIGINT or SIGTERM after writing its partial outputs.
-
-    A KeyboardInterrupt (``except Exception`` does not swallow it); ``signum`` is
-    the signal, the message says what was written and how to resume.
-    """
-
-    def __init__(self, message: str, signum: int = signal.SIGINT):
-        super().__init__(message)
-        self.signum = signum
 
 
 def point_key(*parts) -> str:
