@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import signal
 
 import numpy as np
 
@@ -55,6 +56,46 @@ class SolverError(FlexdaeError):
         super().__init__(message)
         self.results = results
         self.t = t
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by SIGINT or SIGTERM (``simulate``, ``throw=True``).
+
+    A ``KeyboardInterrupt``, not a ``FlexdaeError``: ``except Exception`` does not
+    swallow it (a study or a user's loop stops as on any Ctrl-C), while
+    ``except KeyboardInterrupt`` or ``except RunInterrupted`` catches it with the
+    partial results.
+
+    Attributes
+    ----------
+    results : flexdae.results.Results or None
+        The results up to the last output time reached (status INTERRUPTED).
+    t : float
+        The last output time reached [s].
+    signal : str
+        The signal's name, ``"SIGINT"`` or ``"SIGTERM"``.
+    """
+
+    def __init__(self, message: str, *, results=None, t: float = float("nan"), signal: str = ""):
+        super().__init__(message)
+        self.results = results
+        self.t = t
+        self.signal = signal
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A study (``flexdae.studies``) stopped by SIGINT or SIGTERM after writing its
+    partial outputs; a KeyboardInterrupt, as ``RunInterrupted``. ``signum`` is the
+    signal, the message says what was written and how to resume."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
+
+
+class OutputError(FlexdaeError):
+    """An output location that cannot be created or written, or lacks the free space
+    the run's outputs need. The message names the path."""
 
 
 class ResultsFileError(FlexdaeError):
