@@ -716,6 +716,27 @@ def work_precision(
             f"resumed: {len(resumed)} of {len(ref_tasks) + len(tasks)} runs from an earlier study"
         )
     where = "in-process"
+
+    def report(records, ref, extra_notes) -> WorkPrecision:
+        """The study of the runs done so far (all of them, or an interrupted sweep's)."""
+        runs = _runs_of(points, records)
+        probes, more = _compared_probes(runs, ref) if ref is not None else ((), [])
+        return WorkPrecision(
+            case=name,
+            base_params=base_resolved,
+            grid_keys=grid_keys,
+            runs=runs,
+            rows=_rows(runs, ref, probes, grid_keys, win, cutoff_hz),
+            reference=ref,
+            probes=probes,
+            cutoff_hz=float(cutoff_hz),
+            window=win,
+            repeat=repeat,
+            executor=where,
+            elapsed=time.perf_counter() - started,
+            notes=(*notes, *more, *extra_notes),
+        )
+
     try:
         with runner.Runner(
             jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
@@ -764,47 +785,13 @@ def work_precision(
                 )
             except (SolverError, KeyError):
                 ref = None
-        runs = _runs_of(points, done)
-        probes, more = _compared_probes(runs, ref) if ref is not None else ((), [])
-        wp = WorkPrecision(
-            case=name,
-            base_params=base_resolved,
-            grid_keys=grid_keys,
-            runs=runs,
-            rows=_rows(runs, ref, probes, grid_keys, win, cutoff_hz),
-            reference=ref,
-            probes=probes,
-            cutoff_hz=float(cutoff_hz),
-            window=win,
-            repeat=repeat,
-            executor=where,
-            elapsed=time.perf_counter() - started,
-            notes=(*notes, *more, what),
-        )
-        wp.write(out)
+        report(done, ref, (what,)).write(out)
         raise SweepInterrupted(
             f"workprecision {what} (wrote {Path(out) / 'workprecision.csv'}, workprecision.md)",
             signum,
         ) from None
 
-    runs = _runs_of(points, records)
-    probes, more = _compared_probes(runs, reference_obj)
-    rows = _rows(runs, reference_obj, probes, grid_keys, win, cutoff_hz)
-    wp = WorkPrecision(
-        case=name,
-        base_params=base_resolved,
-        grid_keys=grid_keys,
-        runs=runs,
-        rows=rows,
-        reference=reference_obj,
-        probes=probes,
-        cutoff_hz=float(cutoff_hz),
-        window=win,
-        repeat=repeat,
-        executor=where,
-        elapsed=time.perf_counter() - started,
-        notes=(*notes, *more),
-    )
+    wp = report(records, reference_obj, ())
     if out is not None:
         wp.write(out)
     return wp
