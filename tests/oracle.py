@@ -1,7 +1,7 @@
 """An independent, body-by-body evaluation of flexdae's equations: the test oracle.
 
 flexdae evaluates its equations once, batched over bodies, points and output
-times (``flexdae/dae/equations.py``). This module is the straightforward
+times (``flexdae/dae/equations/``). This module is the straightforward
 version that flexdae used before, kept only for the tests: each body's mass
 matrix and forces from its invariants (Shabana 2005, eqs. 5.96-5.130), each
 joint's Phi, Phi_q, gamma from its kinematic primitives (Haug 1989, ch. 6),
