@@ -510,3 +510,26 @@ def test_a_workprecision_study_resumed_after_an_interrupt_runs_only_the_missing_
     rows = (out / "workprecision.csv").read_text().splitlines()
     assert len(rows) == 1 + 6  # one probe, every point
     assert "resumed: " in (out / "workprecision.md").read_text()
+
+
+def test_a_signal_whose_exception_python_dropped_is_raised_at_the_next_point(capsys):
+    """A KeyboardInterrupt raised inside a finalizer is dropped by Python ("Exception
+    ignored in ..."), as one raised inside an at-fork callback was in CI (the sweep
+    then ran to its end); ``sweep_signals`` remembers the signal and
+    ``raise_pending`` (the runner calls it after each point) raises it again."""
+    import gc
+
+    from flexdae.solve import interrupts
+
+    class Finalizer:
+        def __del__(self):
+            signal.raise_signal(signal.SIGINT)
+
+    with interrupts.sweep_signals():
+        Finalizer()  # deleted at once: its __del__ raises, and Python drops it
+        gc.collect()
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.raise_pending()
+        interrupts.raise_pending()  # raised once only
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert "Exception ignored" not in capsys.readouterr().err  # no report of the drop

@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import threading
 
 __all__ = [
@@ -33,7 +34,9 @@ __all__ = [
     "abort_exits",
     "catch_interrupts",
     "exit_code",
+    "raise_pending",
     "sigterm_raises",
+    "sweep_signals",
 ]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -191,3 +194,59 @@ def sigterm_raises():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+_SWEEP: list[int] = []  # the signals a ``sweep_signals`` handler raised for
+
+
+@contextlib.contextmanager
+def sweep_signals():
+    """For a sweep of many points run from this process (``flexdae.studies``): SIGINT
+    raises ``KeyboardInterrupt`` and SIGTERM ``SignalExit``, as Python's default and
+    ``sigterm_raises`` do, and each signal is remembered.
+
+    An exception raised by a signal handler can be dropped by Python: raised while
+    it runs an at-fork or finalizer callback, it is reported as "Exception ignored
+    in ..." and the program goes on (seen once in CI: a Ctrl-C met logging's at-fork
+    callback of a worker process's fork, and the sweep ran to its end).
+    ``raise_pending``, called after each point (``runner``), raises such a signal
+    again; Python's report of the dropped exception (``sys.unraisablehook``) is left
+    out for these. Nothing changes in other threads or for a signal the process
+    ignores."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handle(signum, frame):
+        _SWEEP.append(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SignalExit(signum)
+
+    def unraisable(info):  # Python's report of a dropped exception: silent for ours
+        if not (isinstance(info.exc_value, KeyboardInterrupt | SignalExit) and _SWEEP):
+            hook(info)
+
+    previous = {}
+    for signum in SIGNALS:
+        if _installable(signum):
+            previous[signum] = signal.signal(signum, handle)
+    hook, sys.unraisablehook = sys.unraisablehook, unraisable
+    try:
+        yield
+    finally:
+        sys.unraisablehook = hook
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        _SWEEP.clear()
+
+
+def raise_pending() -> None:
+    """Raise the interrupt of a signal that ``sweep_signals`` saw, if its exception was
+    dropped (see there); nothing otherwise."""
+    if _SWEEP:
+        signum = _SWEEP[-1]
+        _SWEEP.clear()
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SignalExit(signum)

@@ -71,6 +71,7 @@ from collections.abc import Callable, Hashable, Sequence
 from multiprocessing.connection import wait
 
 from flexdae.errors import FlexdaeError, InputError
+from flexdae.solve import interrupts
 
 __all__ = ["RETRIES", "Runner", "context", "echo"]
 
@@ -166,6 +167,7 @@ class _Collect:
         stop = self.abort(self.records) if self.abort is not None else None
         if stop is not None:
             raise stop
+        interrupts.raise_pending()  # a signal whose exception Python dropped (sweep_signals)
 
     def close(self):
         if self.bar is not None:

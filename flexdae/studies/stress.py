@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import FlexdaeError, InputError, SolverError
+from flexdae.solve import interrupts
 from flexdae.solve.ida import EXACT_BOUND
 from flexdae.solve.interrupts import SignalExit
 from flexdae.studies import runner
@@ -610,7 +611,7 @@ def stress(
             partial().write(out, heatmap=False)
 
     try:
-        with _runner(jobs, scheduler, timeout) as run:
+        with interrupts.sweep_signals(), _runner(jobs, scheduler, timeout) as run:
             where = run.where
             _run(
                 [points[i] for i in todo],

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from flexdae.errors import InputError, SolverError
+from flexdae.solve import interrupts
 from flexdae.solve.interrupts import SignalExit
 from flexdae.studies import runner
 from flexdae.studies.compare import ERROR_KEYS, errors, lowpass, lowpass_edge
@@ -738,9 +739,12 @@ def work_precision(
         )
 
     try:
-        with runner.Runner(
-            jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
-        ) as run:
+        with (
+            interrupts.sweep_signals(),
+            runner.Runner(
+                jobs=jobs, scheduler=scheduler, timeout=timeout, who="work_precision"
+            ) as run,
+        ):
             where = run.where
             if run.forks:
                 _warm_up(case_module, [t for t in ref_tasks + tasks if t not in resumed])
