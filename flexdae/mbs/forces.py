@@ -259,13 +259,8 @@ class TorsionalSpringDamper(Force):
         self.angle0 = check_number(part, "angle0", angle0)
 
     def resolve(self, bodies):
-        idx = []
-        for n in (self.a, self.b):
-            if n is None:
-                continue
-            if n not in bodies:
-                raise ModelError(f"force {self.name!r}: no body {n!r}")
-            idx.append((bodies[n][0], bodies[n][1].n_coords))
+        found = _named_bodies(f"force {self.name!r}", (self.a, self.b), bodies)
+        idx = [(i, body.n_coords) for i, body in found]
         return _Torsional(self.name, self.k, self.c, self.angle0, idx)
 
 
@@ -323,14 +318,8 @@ class Torque(Force):
         self.constant = not callable(torque)
 
     def resolve(self, bodies):
-        idx = []
-        for n in (self.body, self.reaction):
-            if n is None:
-                continue
-            if n not in bodies:
-                raise ModelError(f"torque {self.name!r}: no body {n!r} (bodies: {sorted(bodies)})")
-            idx.append(bodies[n][0])
-        return _Torque(self.name, idx, self.fn, self.state)
+        found = _named_bodies(f"torque {self.name!r}", (self.body, self.reaction), bodies)
+        return _Torque(self.name, [i for i, _ in found], self.fn, self.state)
 
 
 class _Torque:
@@ -341,6 +330,18 @@ class _Torque:
     def __init__(self, name, idx, fn, state):
         self.name, self.idx, self.fn, self.state = name, idx, fn, state
         self.bodies = list(idx)
+
+
+def _named_bodies(part: str, names, bodies) -> list:
+    """(index, body) of each name that is not None; ModelError for one that is no body."""
+    found = []
+    for n in names:
+        if n is None:
+            continue
+        if n not in bodies:
+            raise ModelError(f"{part}: no body {n!r} (bodies: {sorted(bodies)})")
+        found.append(bodies[n])
+    return found
 
 
 def _positional_count(fn) -> int:
