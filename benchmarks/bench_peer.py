@@ -49,62 +49,45 @@ from flexdae.studies.loader import load_case
 HERE = Path(__file__).resolve().parent
 PEER = HERE / "peer_exudyn"
 BASE = {"rpm": 2400.0, "t_end": 0.1, "dt_out": 1e-5}
-ORDER2 = {"max_order": 2, "rtol": 1e-4}  # A-stable BDF2: see flexdae.solve.ida, "max_order"
+NODAL8 = {"coords": "Nodal", "elements": 8, "mass": "consistent"}
+# the documented accuracy setting (README, "Geometrically exact beams"): the rod in the
+# complete Craig-Bampton set on its pins (the span of Nodal 8), its modes above 3 kHz
+# quasi-static (FlexibleBody quasi_static_above), IDA at its defaults but rtol 1e-4
+QUASI_STATIC = {"coords": "CB", "elements": 8, "mass": "consistent", "quasi_static_hz": 3000.0}
+SETTING = {**QUASI_STATIC, "rtol": 1e-4}
 FLEXDAE_RUNS = {
-    "exact Nodal 4 consistent": {"coords": "Nodal", "elements": 4, "mass": "consistent"},
-    "exact Nodal 8 consistent": {"coords": "Nodal", "elements": 8, "mass": "consistent"},
-    "exact Nodal 8 lumped": {"coords": "Nodal", "elements": 8, "mass": "lumped"},
-    "exact Nodal 16 consistent": {"coords": "Nodal", "elements": 16, "mass": "consistent"},
-    "exact Nodal 8 consistent, max_order 2, rtol 1e-4": {
-        "coords": "Nodal",
-        "elements": 8,
-        "mass": "consistent",
-        **ORDER2,
-    },
-    "exact Nodal 8 consistent, max_order 2, rtol 3e-4": {
-        "coords": "Nodal",
-        "elements": 8,
-        "mass": "consistent",
-        **ORDER2,
-        "rtol": 3e-4,
-    },
-    "exact Nodal 8 consistent, max_order 2, rtol 5e-4": {
-        "coords": "Nodal",
-        "elements": 8,
-        "mass": "consistent",
-        **ORDER2,
-        "rtol": 5e-4,
-    },
-    "exact Nodal 8 consistent, max_order 2, rtol 7e-4": {
-        "coords": "Nodal",
-        "elements": 8,
-        "mass": "consistent",
-        **ORDER2,
-        "rtol": 7e-4,
-    },
-    "exact Nodal 8 lumped, max_order 2, rtol 1e-4": {
-        "coords": "Nodal",
-        "elements": 8,
-        "mass": "lumped",
-        **ORDER2,
-    },
-    "exact Nodal 16 consistent, max_order 2, rtol 1e-4": {
-        "coords": "Nodal",
-        "elements": 16,
-        "mass": "consistent",
-        **ORDER2,
-    },
-    "exact 1N1C1F (8 el)": {"coords": "1N1C1F", "elements": 8},
+    "exact Nodal 8 consistent (defaults)": NODAL8,
+    "exact Nodal 8 consistent, max_order 2, rtol 7e-4": {**NODAL8, "max_order": 2, "rtol": 7e-4},
+    "exact CB 8, quasi-static above 3 kHz, rtol 1e-4 (the setting)": SETTING,
+    "exact CB 8, quasi-static above 3 kHz, rtol 3e-4": {**QUASI_STATIC, "rtol": 3e-4},
+    "exact CB 8, quasi-static above 3 kHz (defaults: rtol 1e-6)": QUASI_STATIC,
+    "exact CB 16, quasi-static above 3 kHz, rtol 1e-4": {**SETTING, "elements": 16},
     "exact 2N1C3F (8 el)": {"coords": "2N1C3F", "elements": 8},
     "linear 1N1C (the paper)": {"coords": "1N1C", "beam_theory": "linear"},
 }
+# whole processes (`flexdae run`), against the peer's: the defaults and the setting
+PROCESS_RUNS = (
+    "exact Nodal 8 consistent (defaults)",
+    "exact CB 8, quasi-static above 3 kHz, rtol 1e-4 (the setting)",
+)
+PEER_RUNS = ((8, 1e-5), (8, 2e-5), (8, 4e-5), (4, 4e-5))  # (elements, fixed step [s])
+TARGET = 0.01  # the accuracy the ratios are taken at: max mid-span error <= 1 %
 LOWPASS_HZ = 1000.0  # errors() also low-passes; only its raw max_rel is used here
 CROSS_CHECK = {"coords": "Nodal", "elements": 32, "mass": "consistent", "rtol": 1e-7}
 
 
-def error(t, y, ref):
-    """max |y - ref| / max |ref| (``flexdae.studies.compare.errors``: ref (t, y))."""
-    return errors(t, y, ref[0], ref[1], (ref[0][0], None), LOWPASS_HZ)["max_rel"]
+PROBES = ("mid_y_local", "reaction_x_local", "reaction_y_local")
+
+
+def errors_of(t, probes, ref):
+    """(mid-span max error, low-passed x and y slider-pin reaction max errors), each
+    relative to the reference's peak (``flexdae.studies.compare.errors``; the reactions
+    low-passed at ``LOWPASS_HZ``)."""
+    out = []
+    for k in PROBES:
+        e = errors(t, probes[k], ref["t"], ref[k], (ref["t"][0], None), LOWPASS_HZ)
+        out.append(e["max_rel"] if k == "mid_y_local" else e["lp_max_rel"])
+    return tuple(out)
 
 
 def peer(python, elements, step, repeat, ref):
@@ -121,6 +104,8 @@ def peer(python, elements, step, repeat, ref):
                     str(elements),
                     "--step",
                     str(step),
+                    "--dt-out",
+                    str(max(step, BASE["dt_out"])),
                     "--out",
                     str(f),
                 ],
@@ -131,7 +116,8 @@ def peer(python, elements, step, repeat, ref):
             )
             process = time.perf_counter() - t0
             d = np.load(f)
-            out.append((float(d["solve_wall_s"]), process, error(d["t"], d["mid_y_local"], ref)))
+            mid, rx, ry = errors_of(d["t"], d, ref)
+            out.append((float(d["solve_wall_s"]), process, mid, None, rx, ry))
     return out
 
 
@@ -141,31 +127,58 @@ def flexdae_runs(sc, params, repeat, ref):
         t0 = time.perf_counter()
         r = sc.run(**BASE, **{"beam_theory": "exact", **params})
         total = time.perf_counter() - t0
-        y = sc.probes(r)["mid_y_local"]
-        out.append((r.stats["wall_time"], total, error(r.t, y, ref), r.stats["steps"]))
+        mid, rx, ry = errors_of(r.t, sc.probes(r), ref)
+        out.append((r.stats["wall_time"], total, mid, r.stats["steps"], rx, ry))
     return out
 
 
+def flexdae_process(params, repeat):
+    """Wall times [s] of ``flexdae run cases/slider_crank.py --set ...`` as new processes
+    (what a user waits: interpreter, imports, the compiled equations loaded, build,
+    integration, post-processing, the summary printed; no --out)."""
+    exe = Path(sys.executable).with_name("flexdae")
+    sets = []
+    for k, v in {**BASE, "beam_theory": "exact", **params}.items():
+        sets += ["--set", f"{k}={v}"]
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(
+            [str(exe), "run", "cases/slider_crank.py", *sets],
+            cwd=HERE.parent,
+            check=True,
+            capture_output=True,
+            env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        )
+        times.append(time.perf_counter() - t0)
+    return times
+
+
 def summary(name, runs):
-    """(name, error, integration median, min, max, whole call or process, steps or None)."""
-    a = np.array([r[:3] for r in runs])
+    """(name, mid-span error, integration median, min, max, whole call or process,
+    steps or None, x reaction error, y reaction error)."""
+    a = np.array([(r[0], r[1], r[2], r[4], r[5]) for r in runs])
     med = np.median(a, axis=0)
-    steps = runs[0][3] if len(runs[0]) > 3 else None
-    return (name, med[2], med[0], a[:, 0].min(), a[:, 0].max(), med[1], steps)
+    return (name, med[2], med[0], a[:, 0].min(), a[:, 0].max(), med[1], runs[0][3], *med[3:])
 
 
 def row(s):
     """The table row of a ``summary``."""
-    name, err, t, lo, hi, whole, steps = s
+    name, err, t, lo, hi, whole, steps, rx, ry = s
     return (
-        f"| {name} | {100 * err:.2f} % | {t:.2f} ({lo:.2f}-{hi:.2f}) | {whole:.2f} | "
-        f"{'fixed' if steps is None else steps} |"
+        f"| {name} | {100 * err:.2f} % | {100 * rx:.2f} % | {100 * ry:.2f} % | "
+        f"{t:.3f} ({lo:.3f}-{hi:.3f}) | {whole:.2f} | {'fixed' if steps is None else steps} |"
     )
 
 
+HEADER = (
+    "| model | mid-span max error | x reaction, 1 kHz low-passed | y reaction, low-passed | "
+    "integration [s] median (min-max) | whole call / process [s] | steps |\n"
+    "|---|---|---|---|---|---|---|"
+)
 _ROW = re.compile(
-    r"^\| ((?:peer|flexdae): .+?) \| ([0-9.]+) % \| ([0-9.]+) \(([0-9.]+)-([0-9.]+)\) \| "
-    r"([0-9.]+) \| (fixed|\d+) \|$"
+    r"^\| ((?:peer|flexdae): .+?) \| ([0-9.]+) % \| ([0-9.]+) % \| ([0-9.]+) % \| "
+    r"([0-9.]+) \(([0-9.]+)-([0-9.]+)\) \| ([0-9.]+) \| (fixed|\d+) \|$"
 )
 
 
@@ -176,9 +189,10 @@ def read_table(path):
     for line in Path(path).read_text().splitlines():
         m = _ROW.match(line.strip())
         if m:
-            steps = None if m[7] == "fixed" else int(m[7])
-            nums = [float(m[i]) for i in range(2, 7)]
-            out.setdefault(m[1], (m[1], nums[0] / 100, *nums[1:], steps))
+            steps = None if m[9] == "fixed" else int(m[9])
+            mid, rx, ry = (float(m[i]) / 100 for i in (2, 3, 4))
+            t, lo, hi, whole = (float(m[i]) for i in (5, 6, 7, 8))
+            out.setdefault(m[1], (m[1], mid, t, lo, hi, whole, steps, rx, ry))
     if not out:
         raise SystemExit(f"{path}: no rows of bench_peer's table in it")
     return list(out.values())
@@ -189,7 +203,6 @@ def read_table(path):
 # (mesh, 7.6e-6) and against h / 2 (time, 4.7e-6); peer_exudyn/README.md, "How good the
 # reference is"
 REFERENCE_ERROR = 1e-5
-PEER_STEP = 1e-5
 
 
 def describe(name):
@@ -199,7 +212,7 @@ def describe(name):
         n = int(re.search(r"cable (\d+)", name)[1])
         return {
             "coordinates": "Exudyn: ANCF cable (peer)",
-            "integrator": "generalized-alpha, fixed h = 1e-5 s",
+            "integrator": "generalized-alpha, fixed steps (h in the point's name)",
             "elements": n,
             "rtol": None,
         }
@@ -208,6 +221,8 @@ def describe(name):
     coords = params["coords"]
     if coords == "Nodal":
         coords = f"Nodal, {params.get('mass', 'lumped')} mass"
+    elif coords == "CB":
+        coords = f"CB, modes above {params['quasi_static_hz'] / 1e3:g} kHz quasi-static"
     order = params.get("max_order", 5)
     return {
         "coordinates": f"flexdae: {theory} {coords}",
@@ -335,6 +350,26 @@ def figure(rows, path):
     return plots.save(fig, path)
 
 
+def ratios(rows, process) -> list[str]:
+    """The two ratios of issue 22, in words: flexdae's setting against the peer's fastest
+    fixed step that reaches ``TARGET`` on the mid-span deflection, in integration time and
+    in whole process (``flexdae run`` against the peer's python process)."""
+    peers = [r for r in rows if r[0].startswith("peer: ") and r[1] <= TARGET]
+    if not peers:
+        return ["no peer run reached the target: no ratios"]
+    best = min(peers, key=lambda r: r[2])
+    out = [f"At <= {100 * TARGET:g} % mid-span the peer's fastest fixed step: {best[0]}."]
+    for name in PROCESS_RUNS:
+        mine = next(r for r in rows if r[0] == f"flexdae: {name}")
+        out.append(
+            f"{name}: integration {mine[2]:.3f} s = {mine[2] / best[2]:.2f} x the peer's "
+            f"{best[2]:.3f} s; whole process (flexdae run) {process[name]:.2f} s = "
+            f"{process[name] / best[5]:.2f} x the peer's {best[5]:.2f} s; mid-span "
+            f"{100 * mine[1]:.2f} %, reactions {100 * mine[7]:.2f} / {100 * mine[8]:.2f} %"
+        )
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -356,32 +391,30 @@ def main():
     if args.replot:
         print(f"wrote {figure(read_table(args.replot), out / 'bench_peer.png')}")
         return
-    d = np.load(args.reference)
-    ref = (d["t"], d["mid_y_local"])
+    ref = dict(np.load(args.reference))
     sc = load_case("cases/slider_crank.py")
-    lines = [
-        "| model | max error | integration [s] median (min-max) | whole call / process [s] "
-        "| steps |",
-        "|---|---|---|---|---|",
-    ]
-    rows = []
+    lines = HEADER.splitlines()
+    rows, process = [], {}
     if Path(args.peer_python).exists():
-        for n in (4, 8):
+        for n, h in PEER_RUNS:
             rows.append(
                 summary(
-                    f"peer: Exudyn ANCF cable {n}, h = 1e-5",
-                    peer(args.peer_python, n, PEER_STEP, args.repeat, ref),
+                    f"peer: Exudyn ANCF cable {n}, h = {h:g}",
+                    peer(args.peer_python, n, h, args.repeat, ref),
                 )
             )
             lines.append(row(rows[-1]))
             print(lines[-1], flush=True)
     else:
         print(f"no peer venv at {args.peer_python}: flexdae only", file=sys.stderr)
-    sc.run(**{**BASE, "t_end": 1e-3}, coords="Nodal", elements=4, beam_theory="exact")  # warm-up
+    sc.run(**{**BASE, "t_end": 1e-3}, **SETTING, beam_theory="exact")  # warm-up
     for name, params in FLEXDAE_RUNS.items():
         rows.append(summary(f"flexdae: {name}", flexdae_runs(sc, params, args.repeat, ref)))
         lines.append(row(rows[-1]))
         print(lines[-1], flush=True)
+    for name in PROCESS_RUNS:
+        process[name] = float(np.median(flexdae_process(FLEXDAE_RUNS[name], args.repeat)))
+    lines += ["", *ratios(rows, process)]
     cross = flexdae_runs(sc, CROSS_CHECK, 1, ref)[0]
     lines += [
         "",

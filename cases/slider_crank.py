@@ -53,7 +53,10 @@ SLIDER_INERTIA = 1e-6  # kg m^2; the slider does not rotate (locked), any value 
 PARAMETERS = {
     "rpm": Parameter(2400.0, "rpm", "crank speed"),
     "coords": Parameter(
-        "1N1C", "-", "coordinate set of the rod: 1A, 1C, 1N, 1N1A, 1N1C, Nodal, 2N, ..."
+        "1N1C",
+        "-",
+        "coordinate set of the rod: 1A, 1C, 1N, 1N1A, 1N1C, Nodal, 2N, ..., or CB (every "
+        "fixed-interface mode with the slider pin's axial DOF as interface: the span of Nodal)",
     ),
     "elements": Parameter(4, "-", "number of rod elements"),
     "mass": Parameter("lumped", "-", "rod mass matrix: lumped (paper) or consistent"),
@@ -77,6 +80,9 @@ PARAMETERS = {
         "length", "-", "elastic atol scale: length (every body) or deflection (each body's own)"
     ),
     "initial": Parameter("undeformed", "-", "initial elastic state: undeformed or quasi-static"),
+    "quasi_static_hz": Parameter(
+        0.0, "Hz", "rod modes above this frequency follow their static equation (0: none; CB)"
+    ),
     "beam_theory": Parameter(
         "linear", "-", "elastic energy of the rod: linear (the paper), von-karman or exact"
     ),
@@ -133,13 +139,16 @@ def build(**params) -> fd.Model:
     load_node = p["elements"] // 4 + 1  # x = L/4: node 2 of the paper's 4-element mesh
     dof = {"load": f"{load_node}y"}
     theory = beam_theory(p, "slider_crank")
-    modes = fd.mode_set(
-        beam,
-        p["coords"],
-        attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
-        constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
-        rotations="coordinates" if theory == "exact" else "condensed",
-    )
+    if p["coords"] == "CB":  # the pins: node 1 held by the frame, node n's y too
+        modes = fd.craig_bampton(beam, [f"{n}x"])
+    else:
+        modes = fd.mode_set(
+            beam,
+            p["coords"],
+            attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
+            constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
+            rotations="coordinates" if theory == "exact" else "condensed",
+        )
     return _assemble(p, omega, modes, theory, 1, n, load_node)
 
 
@@ -221,6 +230,7 @@ def _assemble(p: dict, omega: float, modes, theory: str, A, B, load) -> fd.Model
             "rod",
             modes,
             beam_theory=theory,
+            quasi_static_above=p["quasi_static_hz"] or None,
             position=crank_tip,
             angle=rod_angle,
         ),
@@ -269,6 +279,7 @@ def _check_run_parameters(p: dict) -> None:
     fd.errors.check_choice(part, "initial", p["initial"], ("undeformed", "quasi-static"))
     fd.errors.check_choice(part, "elastic_atol", p["elastic_atol"], ("length", "deflection"))
     fd.errors.check_choice(part, "mass", p["mass"], ("lumped", "consistent"))
+    fd.errors.check_nonnegative(part, "quasi_static_hz", p["quasi_static_hz"])
 
 
 def probes(results: fd.Results) -> dict:

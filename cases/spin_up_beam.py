@@ -144,6 +144,9 @@ PARAMETERS = {
     "divergence_bound": Parameter(
         0.5, "-", "stop when a deflection exceeds this fraction of the length"
     ),
+    "quasi_static_hz": Parameter(
+        0.0, "Hz", "beam normal modes above this frequency follow their static equation (0: none)"
+    ),
 }
 
 # The hub (radius 0) drawn as a small cross at the origin, global coordinates [m].
@@ -333,6 +336,10 @@ def build(**params) -> fd.Model:
             "beam",
             modes,
             beam_theory=theory,
+            quasi_static_above=fd.errors.check_nonnegative(
+                "spin_up_beam", "quasi_static_hz", p["quasi_static_hz"]
+            )
+            or None,
             position=(HUB_RADIUS, 0.0),
         ),
         fd.Revolute("hub", ("beam", 1), ground=(HUB_RADIUS, 0.0)),

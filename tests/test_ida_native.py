@@ -91,3 +91,30 @@ def test_a_refused_setting_raises_with_the_call_and_flag():
     native = ida_native.Native(ida_native._library()[0], None)
     with pytest.raises(ValueError, match=r"IDASetEtaMax\(1.5\) returned IDA flag -20"):
         native.set_step_growth(1.5)
+
+
+def test_trace_gives_idas_error_test_of_every_accepted_step():
+    """simulate's ``trace``: for every accepted step IDA's weighted RMS norm of its
+    local error estimate is at most 1 (its acceptance test, SUNDIALS IDA guide eq.
+    (2.8)); the weights are 1 / (rtol |y_n-1| + atol) of the state the step started
+    from (IDA sets them before each step; computed here from the tolerances flexdae
+    gave IDA); the steps join up from t0 to t_end;
+    their number is IDA's own count of accepted steps."""
+    model = sc.build(coords="1N1C")
+    steps = []
+    res = fd.simulate(model, 0.004, rtol=1e-6, dt_out=1e-3, trace=steps.append)
+    assert len(steps) == res.stats["accepted_steps"] > 50
+    t = np.array([s.t for s in steps])
+    h = np.array([s.h for s in steps])
+    np.testing.assert_allclose(t, np.cumsum(h), rtol=1e-12, atol=1e-15)
+    assert t[-1] == pytest.approx(0.004, rel=1e-12)
+    norms = np.array([np.sqrt(np.mean((s.error * s.weight) ** 2)) for s in steps])
+    assert norms.max() <= 1.0 and norms.max() > 0.05
+    from flexdae.dae.system import System
+
+    system = System(model)
+    q0, v0 = res.q[0], res.v[0]
+    atol = ida.tolerances(system, q0, v0, 1e-6, "ggl")
+    for before, s in list(zip(steps, steps[1:]))[::25]:
+        np.testing.assert_allclose(s.weight, 1.0 / (1e-6 * np.abs(before.y) + atol), rtol=1e-12)
+    assert {s.order for s in steps} <= {1, 2, 3, 4, 5}

@@ -198,3 +198,23 @@ def test_nodal_body_frame_force_jacobian():
     )
     for formulation in ("index3", "ggl"):
         assert_jacobian_matches(model, formulation, seed=3)
+
+
+@pytest.mark.parametrize("formulation", ["index3", "ggl"])
+@pytest.mark.parametrize("theory", ["linear", "exact"])
+def test_quasi_static_modes_jacobian(theory, formulation):
+    """Quasi-static modes (FlexibleBody quasi_static_above) drop their columns of M:
+    the cj M columns of their velocities leave the Jacobian and their accelerations
+    leave d(M a)/dq. A complete Craig-Bampton rod (``coords="CB"``) whose modes above
+    3 Hz at the soft modulus (3 kHz at the paper's: 19 of 24) are quasi-static."""
+    model = slider_crank.build(
+        coords="CB",
+        mass="consistent",
+        youngs_modulus=SOFT_E,
+        beam_theory=theory,
+        elements=8,
+        quasi_static_hz=3.0,
+    )
+    system = System(model)
+    assert system.quasi_static.size == 19
+    assert_jacobian_matches(model, formulation, elastic=0.01, h=1e-7, rtol=1e-5)

@@ -57,6 +57,7 @@ EXPECTED_DEFAULTS = {
     "flush_outputs": None,
     "on_flush": None,
     "memory_limit": None,
+    "trace": None,
 }
 
 

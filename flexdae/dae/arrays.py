@@ -203,6 +203,15 @@ def massless(body) -> np.ndarray:
     return modes.massless.astype(np.int64)
 
 
+def quasi_static(body) -> np.ndarray:
+    """1 for each quasi-static elastic coordinate of ``body`` (``FlexibleBody``,
+    ``quasi_static_above``), 0 otherwise, shape (m,); none for a rigid body."""
+    mask = getattr(body, "quasi_static", None)
+    if mask is None:
+        return np.zeros(body.n_elastic, dtype=np.int64)
+    return np.asarray(mask, dtype=np.int64)
+
+
 class _Forces:
     """What the packers of the applied forces fill in (``PACKERS``)."""
 
@@ -393,6 +402,7 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.V_PSI] = _reals(np.concatenate([np.zeros(0)] + psi_all))
     F[eq.V_SEL] = _ints(np.concatenate([np.zeros(0, int)] + sel_all))
     F[eq.F_MASSLESS] = _ints(np.concatenate([np.zeros(0, int)] + [massless(b) for b in bodies]))
+    F[eq.F_QS] = _ints(np.concatenate([np.zeros(0, int)] + [quasi_static(b) for b in bodies]))
     nc = layout.nc
     F[eq.HEAD] = _ints([layout.nq, nc, nb, npt, len(coords), len(springs), len(torsions), len(vks)])
     I, R, Z = pack(F)

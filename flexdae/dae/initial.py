@@ -13,6 +13,11 @@ consistent itself (Haug 1989, sec. 6.6):
 quasi-static motion: in equilibrium with the initial inertia forces and
 loads, with the velocities of that equilibrium as it moves, so an undamped
 body whose elastic frequencies lie well above the motion does not ring.
+
+Quasi-static modes (``FlexibleBody``, ``quasi_static_above``) always start on
+their static equation, with the inertia loads of the others' accelerations
+(``_static_modes``), whatever ``elastic`` says: the model has no other state
+for them.
 """
 
 from __future__ import annotations
@@ -111,8 +116,44 @@ def consistent_state(system, t0, q0, v0, *, elastic="undeformed", tol=1e-12, max
         q, v = _quasi_static(system, t0, q, v, tol=tol, max_iter=max_iter)
     if system.massless.size:
         q, v = _massless_consistent(system, t0, q, v, tol=tol, max_iter=max_iter)
+    if system.quasi_static.size:
+        q = _static_modes(system, t0, q, v, tol=tol, max_iter=max_iter)
     a, lam = system.index1(t0, q, v)
     return q, v, a, lam
+
+
+def _static_modes(system, t0, q, v, *, tol, max_iter):
+    """The quasi-static modes j on their static equation at t0,
+    M_jk a_k + (Phi_q^T lam)_j - Q_j(q, v) = 0 with (a_k, lam) of the index-1 system
+    of the other coordinates k: Newton in q_j with the elastic tangent, a and lam
+    renewed at each step (ModelError if a constraint acts on one of them)."""
+    j = system.quasi_static
+    P = system.phi_q(q)
+    touched = np.flatnonzero(np.abs(P[:, j]).max(axis=1) > 0)
+    if touched.size:
+        rows = [system.layout.row_names[i] for i in touched]
+        hit = j[np.abs(P[np.ix_(touched, j)]).max(axis=0) > 0]
+        cols = [system.layout.coord_names[c] for c in hit]
+        raise ModelError(
+            f"constraint rows {', '.join(rows[:4])} act on quasi-static modes "
+            f"({', '.join(cols[:4])}): joints and drivers must act on dynamic coordinates "
+            "only; use a Craig-Bampton set with the joints' DOFs as its interface "
+            "(flexdae.craig_bampton), or a higher quasi_static_above"
+        )
+    q = q.copy()
+    for _ in range(max_iter):
+        a, lam = system.index1(t0, q, v)
+        st = system.terms(t0, q, v)
+        g = st.mass[j] @ a + st.phi_q[:, j].T @ lam - st.applied[j]
+        Kt = system.elastic_tangent(q)[np.ix_(j, j)]
+        dq = -np.linalg.solve(Kt, g)
+        q[j] += dq
+        if np.abs(dq).max() <= tol * float(np.abs(q[j]).max()):
+            return q
+    raise InitialConditionError(
+        f"the quasi-static modes did not reach their static equation in {max_iter} Newton "
+        f"steps at t = {t0:g} (last change {np.abs(dq).max():.3e})"
+    )
 
 
 def _massless_consistent(system, t0, q, v, *, tol, max_iter):

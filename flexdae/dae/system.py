@@ -14,8 +14,9 @@ for both formulations (Haug 1989 ch. 6; Gear, Gupta & Leimkuhler 1985),
 
 (elastic coordinates without inertia, the lumped-mass rotations kept as
 coordinates, take velocity-level rows instead of q' = v: ``equations.
-massless_rows``), the residual and its analytic Jacobian dF/dy + cj dF/dy' as
-IDA callbacks,
+massless_rows``; quasi-static elastic coordinates keep their row of M but not
+their column: M(q) v' is M(q) (mask v'), ``equations.inertial_columns``), the
+residual and its analytic Jacobian dF/dy + cj dF/dy' as IDA callbacks,
 the index-1 system [[M, Phi_q^T], [Phi_q, 0]] [v'; lam] = [Q; gamma] for
 consistent initial values, and the batched post-processing of many output
 times (``outputs_many``). Every one of them evaluates the equations of
@@ -32,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flexdae.dae import equations
-from flexdae.dae.arrays import assemble, evaluate, massless
+from flexdae.dae.arrays import assemble, evaluate, massless, quasi_static
 from flexdae.errors import InputError
 from flexdae.mbs.model import Model, StateLayout
 
@@ -84,7 +85,13 @@ class System:
         # coordinates without inertia (equations.massless_rows) and the others
         ml = [s.start + 3 + np.flatnonzero(massless(b)) for s, b in zip(self.sl, model.bodies)]
         self.massless = np.concatenate([np.zeros(0, int)] + ml).astype(int)
-        self.inertial = np.setdiff1d(np.arange(self.nq), self.massless)
+        # quasi-static coordinates (FlexibleBody quasi_static_above): no column of M
+        qs = [s.start + 3 + np.flatnonzero(quasi_static(b)) for s, b in zip(self.sl, model.bodies)]
+        self.quasi_static = np.concatenate([np.zeros(0, int)] + qs).astype(int)
+        # the coordinates whose accelerations the index-1 system solves for
+        self.inertial = np.setdiff1d(
+            np.arange(self.nq), np.union1d(self.massless, self.quasi_static)
+        )
 
     # -- backends -------------------------------------------------------------------
     @staticmethod
@@ -337,9 +344,10 @@ class System:
         sol = _index1_solve(M[:, k][:, :, k], P[:, :, k], Fq[:, k], gamma)
         a = np.zeros((Q.shape[0], n))
         a[:, k] = sol[:, : k.size]
-        if self.massless.size and Q.shape[0] > 1:
-            # no inertia, no index-1 equation: the rate of the output velocities
-            a[:, self.massless] = np.gradient(V[:, self.massless], np.asarray(t, float), axis=0)
+        still = np.union1d(self.massless, self.quasi_static)
+        if still.size and Q.shape[0] > 1:
+            # no inertia of their own, no index-1 equation: the rate of the output velocities
+            a[:, still] = np.gradient(V[:, still], np.asarray(t, float), axis=0)
         return {
             "v": V,
             "a": a,

@@ -238,6 +238,22 @@ class FlexibleBody(Body):
         linear (small strains and rotations within the floating frame).
     geometric_stiffening : bool
         Synonym of ``beam_theory="von-karman"`` (True) kept for older scripts.
+    quasi_static_above : float or None
+        Frequency [Hz] above which the set's normal modes are quasi-static
+        (default None: every coordinate dynamic). A quasi-static mode keeps
+        its stiffness, its applied loads and the inertia loads of the other
+        coordinates' accelerations (its row of M) but not its own acceleration
+        (its column of M): it follows its static equation with those loads
+        instead of vibrating, so the step no longer has to follow it. It is
+        the classical static correction of modal truncation (Craig 1981, ch.
+        19), kept for every mode of the set, in the nonlinear beam theories
+        too. Only the set's normal modes (labels ``N1``, ``N2``, ...) are
+        candidates, judged by their own frequency sqrt(K_jj / M_jj); static
+        modes stay dynamic. No joint may act on a quasi-static mode: use a
+        Craig-Bampton set whose interface holds the joints' DOFs
+        (``craig_bampton(beam, ["9x"])``, every fixed-interface mode: the
+        span of "Nodal"); formulation "ggl" only. What it costs in accuracy
+        and buys in steps is in docs/theory/step_size.md.
     position, angle, velocity, angular_velocity
         Initial frame pose and velocity.
     """
@@ -250,6 +266,7 @@ class FlexibleBody(Body):
         damping: Damping | None = None,
         beam_theory: str | None = None,
         geometric_stiffening: bool = False,
+        quasi_static_above: float | None = None,
         position=(0.0, 0.0),
         angle: float = 0.0,
         velocity=(0.0, 0.0),
@@ -285,11 +302,39 @@ class FlexibleBody(Body):
         from flexdae.modes.stiffening import beam_energy
 
         self.stiffening = beam_energy(modes, self.beam_theory)
+        self.quasi_static_above = quasi_static_above
+        self.quasi_static = _quasi_static_modes(name, modes, quasi_static_above)
+        if self.quasi_static.any() and massless.any():
+            raise InputError(
+                f"FlexibleBody {name!r}: quasi_static_above with coordinates without inertia "
+                f"({modes.name!r}: lumped-mass rotations kept as coordinates) is not "
+                "supported; use mass='consistent'"
+            )
         self._init_pose(position, angle, velocity, angular_velocity)
 
     @property
     def beam(self):
         return self.modes.beam
+
+    @property
+    def dynamic_frequencies(self) -> np.ndarray:
+        """The natural frequencies [rad/s] of the body on its reference conditions, its
+        quasi-static modes following the others (``quasi_static_above``): with d the
+        dynamic coordinates and j the quasi-static ones, the eigenvalues of
+        (K_dd - K_dj K_jj^-1 K_jd) x = w^2 (M_dd - K_dj K_jj^-1 M_jd) x; without
+        quasi-static modes, the mode set's frequencies."""
+        j = np.flatnonzero(self.quasi_static)
+        if j.size == 0:
+            return self.modes.frequencies
+        import scipy.linalg as sla
+
+        d = np.flatnonzero(~self.quasi_static)
+        K, M = self.modes.K, self.modes.M
+        G = K[np.ix_(d, j)] @ np.linalg.inv(K[np.ix_(j, j)])
+        lam = sla.eigvals(
+            K[np.ix_(d, d)] - G @ K[np.ix_(j, d)], M[np.ix_(d, d)] - G @ M[np.ix_(j, d)]
+        )
+        return np.sort(np.sqrt(np.clip(lam.real, 0.0, None)))
 
     def point(self, where) -> PointOp:
         """Node ``where`` (1..n, or ``"node3"``) as a body point; on a mesh body also
@@ -316,6 +361,21 @@ class FlexibleBody(Body):
                 f"(nodes 1..{self.beam.n_nodes})"
             )
         return PointOp(np.array([self.beam.x[node - 1], 0.0]), self.modes.node_matrix(node))
+
+
+def _quasi_static_modes(name, modes, above) -> np.ndarray:
+    """Which coordinates of ``modes`` are quasi-static for ``quasi_static_above`` =
+    ``above`` [Hz]: the normal modes (labels N1, N2, ...) whose own frequency
+    sqrt(K_jj / M_jj) exceeds it; (m,) bool."""
+    out = np.zeros(modes.size, dtype=bool)
+    if above is None:
+        return out
+    above = check_positive(f"FlexibleBody {name!r}", "quasi_static_above", above)
+    normal = np.array([str(lab).startswith("N") and lab[1:].isdigit() for lab in modes.labels])
+    k, m = np.diag(modes.K), np.diag(modes.M)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.sqrt(np.where(m > 0, k / m, np.inf)) / (2 * np.pi)
+    return normal & (f > above)
 
 
 def _beam_theory(name, beam_theory, geometric_stiffening) -> str:

@@ -700,6 +700,14 @@ def normal_modes(structure, fixed, n: int) -> tuple[np.ndarray, np.ndarray]:
     return _normal_modes(p, n)
 
 
+def _mass_dofs(p: _Problem) -> int:
+    """How many normal modes the problem has: its free DOFs with mass (after the
+    condensation of massless ones)."""
+    if p.sparse:
+        return int(np.count_nonzero(np.asarray(abs(p.M).sum(axis=1)).ravel()))
+    return condensation_basis(p.K, p.M).shape[1]
+
+
 def _normal_modes(p: _Problem, n: int):
     if p.sparse:
         K, M = p.K, p.M
@@ -1139,7 +1147,9 @@ def _foreshortening_shapes(p: _Problem, Psi, labels, count, spec):
     return np.hstack(cols), out_labels
 
 
-def craig_bampton(structure, interface, n_normal: int, *, reference=SIMPLY_SUPPORTED) -> ModeSet:
+def craig_bampton(
+    structure, interface, n_normal: int | None = None, *, reference=SIMPLY_SUPPORTED
+) -> ModeSet:
     """Craig-Bampton set: fixed-interface normal modes plus constraint modes.
 
     The normal modes are computed with the reference DOFs *and* the interface
@@ -1150,8 +1160,11 @@ def craig_bampton(structure, interface, n_normal: int, *, reference=SIMPLY_SUPPO
     structure : Beam or structure (module docstring)
     interface : list of DOF names
         E.g. ``["5x", "5y"]`` on a beam, ``["A.x", "A.y", "B.x", "B.y"]`` on a mesh.
-    n_normal : int
-        Number of fixed-interface normal modes.
+    n_normal : int or None
+        Number of fixed-interface normal modes; None (default): all of them, so
+        that the set spans every DOF that the reference conditions leave free
+        (the space of ``"Nodal"``, in modal coordinates whose frequencies a
+        ``FlexibleBody`` can tell apart: ``quasi_static_above``).
     reference : str or list of DOF names
         As in ``mode_set`` (a list for a structure that is not a beam).
     """
@@ -1162,18 +1175,22 @@ def craig_bampton(structure, interface, n_normal: int, *, reference=SIMPLY_SUPPO
             f"craig_bampton: interface must be a non-empty list of DOF names like {example}, "
             f"got {interface!r}"
         )
-    if (
+    if n_normal is not None and (
         isinstance(n_normal, bool | np.bool_)
         or not isinstance(n_normal, int | np.integer)
         or n_normal < 0
     ):
-        raise ModeSetError(f"craig_bampton: n_normal must be an integer >= 0, got {n_normal!r}")
+        raise ModeSetError(
+            f"craig_bampton: n_normal must be an integer >= 0 or None, got {n_normal!r}"
+        )
     fixed = reference_dofs(structure, reference)
     check_restrained(structure, fixed)
     idx = [structure.dof(d) for d in interface]
     if len(set(idx)) != len(idx):
         raise ModeSetError(f"craig_bampton: interface {list(interface)} repeats a DOF")
     p_fixed = _Problem(structure, tuple(sorted(set(fixed) | set(idx))))
+    if n_normal is None:
+        n_normal = _mass_dofs(p_fixed)
     Phi, _ = _normal_modes(p_fixed, n_normal)
     p = _Problem(structure, fixed)
     cols = [Phi] + [_constraint(p, d, [o for o in idx if o != d])[:, None] for d in idx]

@@ -177,6 +177,7 @@ consistent again (``consistent_state`` with the elastic coordinates kept).
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import time
@@ -215,6 +216,25 @@ JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the J
 CONTROLLER_MAX_SIZE = 200  # the two settings above up to this many DAE variables (docstring)
 ELASTIC_ATOLS = ("length", "deflection")
 DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
+
+
+@dataclass(frozen=True)
+class AcceptedStep:
+    """One step IDA accepted, as simulate's ``trace`` gets it.
+
+    ``error`` is IDA's estimate of the step's local error (IDAGetEstLocalErrors)
+    and ``weight`` its error weights 1 / (rtol |y_n-1| + atol) (IDAGetErrWeights:
+    IDA sets them from the state the step started from), both per DAE variable:
+    the step passed because sqrt(mean((error * weight)**2)) <= 1. ``failures`` counts IDA's error-test and convergence
+    failures since the step before."""
+
+    t: float
+    h: float
+    order: int
+    y: np.ndarray
+    error: np.ndarray
+    weight: np.ndarray
+    failures: int
 
 
 def check_option_names(args: tuple, options: dict) -> None:
@@ -427,15 +447,17 @@ def tolerances(
         # cj = 1/h reached them through K_rt / K_rr and failed Newton's convergence test
         # at the first steps (measured: a lumped exact pendulum stopped at t = 1e-9 s)
         atol[system.nq + system.massless] = EXCLUDED
+        atol[system.nq + system.quasi_static] = EXCLUDED  # algebraic: no acceleration
     return atol
 
 
 def stiffest_frequency(model: Model) -> float:
     """The highest natural frequency [rad/s] of the model's elastic bodies on their own
-    reference conditions (``ModeSet.frequencies``); 0 without elastic bodies. With BDF
+    reference conditions (``FlexibleBody.dynamic_frequencies``: with their quasi-static
+    modes following the others); 0 without elastic bodies. With BDF
     orders 3-5 it bounds the step of an undamped model (h w < ~0.5; module docstring):
     ``Results.summary`` says so when the steps show it."""
-    freqs = [float(np.max(b.modes.frequencies, initial=0.0)) for b in model.bodies if b.n_elastic]
+    freqs = [float(np.max(b.dynamic_frequencies, initial=0.0)) for b in model.bodies if b.n_elastic]
     return max(freqs, default=0.0)
 
 
@@ -501,6 +523,7 @@ def simulate(
     flush_outputs: int | None = None,
     on_flush: Callable[[Results], None] | None = None,
     memory_limit: float | None = None,
+    trace: Callable[[AcceptedStep], None] | None = None,
 ) -> Results:
     """Integrate a model from t0 to t_end with IDA.
 
@@ -590,6 +613,12 @@ def simulate(
         to ``save`` without being held (the returned Results then hold the last
         output time only), or, without ``save``, refused before integrating
         (InputError naming the estimate).
+    trace : callable(AcceptedStep) or None
+        Called after every step IDA accepts with its time, step, order, state
+        and IDA's local error estimate and error weights (``AcceptedStep``):
+        what holds the step (``flexdae.solve.budget``). IDA then steps one
+        internal step at a time, which costs a little per step; needs
+        ``ida_native`` (InputError if IDA's memory cannot be read).
 
     Returns
     -------
@@ -654,6 +683,13 @@ def simulate(
             f"simulate: formulation='index3' with coordinates without inertia ({names}, ...: "
             "lumped-mass rotations kept as coordinates) is not supported (its velocity "
             "projection needs an inertial metric); use formulation='ggl' or mass='consistent'"
+        )
+    if system.quasi_static.size and formulation == "index3":
+        names = ", ".join(system.layout.coord_names[i] for i in system.quasi_static[:3])
+        raise InputError(
+            f"simulate: formulation='index3' with quasi-static modes ({names}, ...: "
+            "FlexibleBody quasi_static_above) is not supported: their velocities are "
+            "algebraic, and index 3 error-tests no velocity; use formulation='ggl'"
         )
     if resume is None:
         q0, v0 = model.initial_coordinates()
@@ -789,7 +825,11 @@ def _where_outputs_go(system, formulation, T, opts, save, resume, t0) -> dict:
             outputs.size_text(limit),
             save or "on_flush",
         )
-    stepping = streaming or (limit is not None and est["results"] + est["history"] > limit)
+    stepping = (
+        streaming
+        or opts["trace"] is not None
+        or (limit is not None and est["results"] + est["history"] > limit)
+    )
     sink = None
     if save is not None:
         outputs.check_free_space(save, est["results"])
@@ -981,8 +1021,10 @@ def _make_ida(sun, res, jac, pattern, atol, system, N, opts):
 def _algebraic(system, N) -> list[int]:
     """Indices of the algebraic DAE variables: the massless coordinates and their
     velocities (``equations.massless_rows``), the multipliers."""
-    ml = system.massless
-    return sorted(int(i) for i in (*ml, *(system.nq + ml), *range(2 * system.nq, N)))
+    ml, qs = system.massless, system.quasi_static
+    return sorted(
+        int(i) for i in (*ml, *(system.nq + ml), *(system.nq + qs), *range(2 * system.nq, N))
+    )
 
 
 @dataclass(frozen=True)
@@ -1091,7 +1133,8 @@ _HINTS = {
     "unstable here (spin rate above the first bending frequency?); try "
     "geometric stiffening or a stiffer body",
 }
-_PRIVATE = ("progress", "atol", "t_out", "throw", "on_flush")  # options not kept in Results
+# options not kept in Results
+_PRIVATE = ("progress", "atol", "t_out", "throw", "on_flush", "trace")
 
 
 @dataclass(frozen=True)
@@ -1140,7 +1183,14 @@ def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
     check, report = False, watch.progress is not None
     add(t_reached, run.y0)  # flushed at once: the file exists from the start
     k, go_on = 1, True
-    if T > 2 and native is not None and native.can_continue:
+    trace = run.opts["trace"]
+    if trace is not None:
+        if native is None:
+            raise InputError(
+                "simulate: trace needs IDA's memory (ida_native), which did not check out"
+            )
+        step = functools.partial(_traced_step, ida, native, trace, watch, [0, t_reached])
+    elif T > 2 and native is not None and native.can_continue:
         k, sol = _solve_until_flush(ida, run, out)
         native = watch.native
         t_reached, y, yp = float(sol.t[-1]), sol.y[-1], sol.yp[-1]
@@ -1183,6 +1233,27 @@ def _step_outputs(ida, run: _Run, out: outputs.Outputs) -> _End:
         watch.fail(out.error)
     counters = _counters(native) if before is None else _add_counters(before, _counters(native))
     return _End(out.rows, t_reached, success, message, njev, counters, diverged, y, yp)
+
+
+def _traced_step(ida, native, trace, watch: _Watch, last: list, tk, method, t_end):
+    """``IDA.step(tk, method, t_end)`` one internal step at a time, calling
+    ``trace`` with each accepted step (simulate's option ``trace``); ``last``: IDA's
+    failures counted and the time of the step traced before (IDA's one-step mode
+    first returns its latest step again when an output time has been
+    interpolated since)."""
+    while last[1] < tk:
+        r = ida.step(tk, "onestep", t_end)
+        if not r.success or watch.stop:
+            return r
+        if r.t <= last[1]:
+            continue
+        last[1] = float(r.t)
+        h, ele, ewt = native.local_errors(r.y.size)
+        c = native.counters()
+        fails = (c["error_test_failures"] or 0) + (c["convergence_failures"] or 0)
+        trace(AcceptedStep(float(r.t), h, c["last_order"], r.y.copy(), ele, ewt, fails - last[0]))
+        last[0] = fails
+    return ida.step(tk, method, t_end)  # interpolated at tk
 
 
 def _solve_until_flush(ida, run: _Run, out: outputs.Outputs) -> tuple[int, _Solution]:

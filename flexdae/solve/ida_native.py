@@ -47,6 +47,9 @@ _FUNCTIONS = {
     "IDASetEtaMax": (_VOID, _REAL),
     "IDASetDeltaCjLSetup": (_VOID, _REAL),
     "IDASetStopTime": (_VOID, _REAL),
+    "IDAGetEstLocalErrors": (_VOID, _VOID),
+    "IDAGetErrWeights": (_VOID, _VOID),
+    "IDAGetLastStep": (_VOID, ctypes.POINTER(_REAL)),
     **{name: (_VOID, ctypes.POINTER(ctype)) for name, ctype in COUNTERS.values()},
 }
 # scikit-sundae 1.2's Cython object: PyObject_HEAD (reference count, type), the
@@ -56,6 +59,27 @@ _FUNCTIONS = {
 _WORD = ctypes.sizeof(_VOID)
 _MEM_OFFSET, _CTX_OFFSET, _OBJECT_SIZE = 3 * _WORD, 4 * _WORD, 18 * _WORD
 _INITIALIZED_OFFSET = 17 * _WORD
+
+
+@functools.cache
+def _vectors():
+    """SUNDIALS' serial N_Vector library of the scikit-sundae wheel (for the vectors
+    IDA fills in ``Native.local_errors``), or None."""
+    lib, _ = _library()
+    if lib is None:
+        return None
+    found = sorted(glob.glob(os.path.join(os.path.dirname(lib._name), "libsundials_nvecserial*")))
+    if not found:
+        return None
+    try:
+        nv = ctypes.CDLL(found[0])
+        nv.N_VNew_Serial.argtypes, nv.N_VNew_Serial.restype = [ctypes.c_int64, _VOID], _VOID
+        nv.N_VGetArrayPointer.argtypes = [_VOID]
+        nv.N_VGetArrayPointer.restype = ctypes.POINTER(_REAL)
+        nv.N_VDestroy.argtypes, nv.N_VDestroy.restype = [_VOID], None
+    except (OSError, AttributeError):
+        return None
+    return nv
 
 
 @functools.cache
@@ -82,9 +106,11 @@ def _library():
 class Native:
     """IDA's memory block of one scikit-sundae ``IDA``, with the calls flexdae makes on it."""
 
-    def __init__(self, lib, mem: int, cy=None):
+    def __init__(self, lib, mem: int, cy=None, ctx: int | None = None):
         self._lib, self._mem = lib, mem
         self._cy = cy  # scikit-sundae's object, if its ``_initialized`` field checked out
+        self._ctx = ctx  # the SUNContext, for vectors IDA fills (local_errors)
+        self._vecs = None  # (N_Vector, array view) x 2, made at the first local_errors
 
     @property
     def can_continue(self) -> bool:
@@ -135,6 +161,44 @@ class Native:
         call that started the solve has set its own stop time (t_end) before."""
         self._set("IDASetStopTime", float(t))
 
+    def local_errors(self, n: int):
+        """(h, local error estimate, error weights) of IDA's last accepted step:
+        ``IDAGetLastStep``, ``IDAGetEstLocalErrors`` and ``IDAGetErrWeights`` (arrays
+        of the ``n`` DAE variables, copies). IDA's step passes its error test when the
+        weighted RMS norm sqrt(mean((ele * ewt)**2)) is at most 1, so the squares
+        (ele * ewt)**2 are each variable's share of what held the step. None if
+        SUNDIALS' vector library is not there. Valid between steps (after an
+        ``IDA.step``), not from inside a callback: IDA reuses the vector the
+        estimate is made from while it steps."""
+        nv = _vectors()
+        if nv is None or self._ctx is None:
+            return None
+        if self._vecs is None or self._vecs[0][1].size != n:
+            import numpy as np
+
+            vecs = []
+            for _ in range(2):
+                v = nv.N_VNew_Serial(n, self._ctx)
+                vecs.append((v, np.ctypeslib.as_array(nv.N_VGetArrayPointer(v), (n,))))
+            self._vecs = vecs
+            self._free = functools.partial(_destroy, nv, [v for v, _ in vecs])
+        (ele, a_ele), (ewt, a_ewt) = self._vecs
+        h = _REAL()
+        for name, arg in (
+            ("IDAGetEstLocalErrors", ele),
+            ("IDAGetErrWeights", ewt),
+            ("IDAGetLastStep", ctypes.byref(h)),
+        ):
+            flag = getattr(self._lib, name)(self._mem, arg)
+            if flag != 0:
+                raise ValueError(f"{name} returned IDA flag {flag}")
+        return float(h.value), a_ele.copy(), a_ewt.copy()
+
+    def __del__(self):
+        free = getattr(self, "_free", None)
+        if free is not None:
+            free()
+
     def counters(self) -> dict:
         """IDA's own statistics since its last (re)initialization (``COUNTERS``;
         None for one IDA refuses)."""
@@ -169,7 +233,12 @@ def attach(ida) -> Native | None:
     if not mem or not ctx or ctypes.c_void_p.from_address(mem).value != ctx:
         return _unavailable("the IDA memory field of scikit-sundae's object did not check out")
     initialized = ctypes.c_void_p.from_address(base + _INITIALIZED_OFFSET).value == id(True)
-    return Native(lib, mem, cy if initialized else None)
+    return Native(lib, mem, cy if initialized else None, ctx)
+
+
+def _destroy(nv, vectors) -> None:
+    for v in vectors:
+        nv.N_VDestroy(v)
 
 
 def _unavailable(why: str) -> None:

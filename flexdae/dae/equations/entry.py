@@ -48,6 +48,7 @@ from flexdae.dae.equations.inertia import (
     body_forces,
     body_jacobians,
     body_mass,
+    inertial_columns,
     mass_times,
     strain_energy,
 )
@@ -114,12 +115,13 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
     # the residual needs no derivatives of the massless rows: empty arrays, sliced as the
     # Jacobian's views are (one compiled specialisation of massless_rows for both)
     no_jac = np.zeros((1, 1))[:0, :0]
+    inert = inertial_columns(I)
     for t in range(Y.shape[0]):
         q, v = Y[t, :nq], Y[t, nq : 2 * nq]
         lam = Y[t, 2 * nq : 2 * nq + nc]
         e = frames(I, q)
         r, sp, ev, rv = points(I, Z, q, v, e)
-        Ma = mass_times(I, R, Z, q, YP[t, nq : 2 * nq])
+        Ma = mass_times(I, R, Z, q, YP[t, nq : 2 * nq] * inert)
         F = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
         g = np.zeros(nq)
         add_constraint_forces(g, I, R, Z, e, sp, lam)
@@ -143,7 +145,8 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
 def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
     """dF/dy + cj dF/dy' at one state y, yp (N,) into JJ (N, N); Fg, Fb (npt,)."""
     nq, nc, npt = sizes(I)[0], sizes(I)[1], sizes(I)[3]
-    q, v, a = y[:nq], y[nq : 2 * nq], yp[nq : 2 * nq]
+    inert = inertial_columns(I)
+    q, v, a = y[:nq], y[nq : 2 * nq], yp[nq : 2 * nq] * inert
     e = frames(I, q)
     r, sp, ev, rv = points(I, Z, q, v, e)
     Jx, Jv = body_jacobians(I, R, Z, q, v, a)  # d(M a - Q_body)/dq, d(-Q_body)/dv
@@ -174,7 +177,7 @@ def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
         JJ[i, nq + i] = -1.0
         for j in range(nq):
             JJ[nq + i, j] = Jx[i, j] - Hq[i, j]
-            JJ[nq + i, nq + j] = Jv[i, j] - Hv[i, j] + cj * M[i, j]
+            JJ[nq + i, nq + j] = Jv[i, j] - Hv[i, j] + cj * M[i, j] * inert[j]
         for j in range(nc):
             JJ[nq + i, 2 * nq + j] = P[j, i]
             JJ[2 * nq + j, i] = P[j, i]

@@ -9,7 +9,7 @@ in the order they are listed (the one place that orders them).
 
 from __future__ import annotations
 
-N_FIELDS = 48
+N_FIELDS = 49
 (
     HEAD,  # ints: nq, nc, nb, npt, ncrd, nspring, ntorsion, nvk
     B_QS,  # ints (nb): first coordinate of each body in q
@@ -59,6 +59,7 @@ N_FIELDS = 48
     F_MASSLESS,  # ints (m_tot): 1 for an elastic coordinate without inertia (``massless_rows``)
     B_BW,  # ints (nb): half-bandwidth of the body's G, M_ff, K, D (m - 1: dense; ``band``)
     V_SEL,  # ints (sum of the energies' ndof): row map of each basis (``basis_selection``)
+    F_QS,  # ints (m_tot): 1 for a quasi-static elastic coordinate (``inertia.inertial_columns``)
 ) = range(N_FIELDS)
 
 

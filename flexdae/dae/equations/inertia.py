@@ -30,6 +30,7 @@ from flexdae.dae.equations.fields import (
     F_B0,
     F_C,
     F_CSQ,
+    F_QS,
     M_D,
     M_G,
     M_K,
@@ -88,6 +89,25 @@ def body_mass(I, R, Z, q):
         M[s + 1, s + 2] = M[s + 2, s + 1] = Bs.imag
         M[s + 2, s + 2] = Mtt
     return M
+
+
+def inertial_columns(I):
+    """1.0 for each coordinate whose acceleration enters M(q) a, 0.0 for the
+    quasi-static elastic coordinates (field F_QS), (nq,).
+
+    A quasi-static coordinate keeps its row of M (the inertia loads of the other
+    coordinates' accelerations act on it) but not its column: its own
+    acceleration is left out of every equation, so its velocity is algebraic
+    and it follows its static equation with those loads (``FlexibleBody``,
+    ``quasi_static_above``)."""
+    qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
+    flag = ivec(I, F_QS)
+    out = np.ones(sizes(I)[0])
+    for b in range(qs.size):
+        for j in range(ms[b]):
+            if flag[foff[b] + j]:
+                out[qs[b] + 3 + j] = 0.0
+    return out
 
 
 def mass_times(I, R, Z, q, a):
