@@ -305,8 +305,8 @@ def square_tris(points=None, cells=None, **kw) -> meshio.Mesh:
             ["not planar", "max |z| = 0.02", "node index 2"],
         ),
         (
-            square_tris(cells=[("triangle", np.array([[0, 1, 2], [0, 3, 2]]))]),
-            ["cell 1", "inverted", "counter-clockwise", "does not reorient"],
+            square_tris(cells=[("quad", np.array([[0, 1, 3, 2]]))]),  # a bow tie
+            ["cell 0", "inverted or folded", "counter-clockwise", "a cell they pass on"],
         ),
         (
             square_tris(
@@ -329,7 +329,7 @@ def square_tris(points=None, cells=None, **kw) -> meshio.Mesh:
             ["3D cells", "tetra"],
         ),
     ],
-    ids=["unsupported", "no-2d", "mixed", "z", "inverted", "disconnected", "sliver", "3d"],
+    ids=["unsupported", "no-2d", "mixed", "z", "folded", "disconnected", "sliver", "3d"],
 )
 def test_bad_meshes_raise_mesh_error(mesh, words):
     with pytest.raises(MeshError) as info:

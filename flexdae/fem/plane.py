@@ -28,7 +28,10 @@ scikit-fem and meshio (the ``mesh`` extra) are imported when first needed.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
+import re
 from collections.abc import Mapping
 from dataclasses import KW_ONLY, dataclass, field, replace
 from functools import cached_property
@@ -68,6 +71,7 @@ _Z_TOL = 1e-10  # |z| allowed, relative to the in-plane size of the mesh
 #: point-data masks ``NODESET_PREFIX + name`` (non-zero = member) are node sets
 NODESET_PREFIX = "nodeset:"
 _SHOW = 5  # offending cells or nodes quoted in a message
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")  # colour codes in what meshio prints
 
 
 def _skfem():
@@ -110,7 +114,8 @@ class PlaneMesh:
         Bad shapes or indices, nodes that no cell uses, an empty node set,
         inverted or degenerate cells (Jacobian determinant <= 0, or tiny
         relative to the cell's size, at a quadrature point or a node; they are
-        reported, never reoriented), or a mesh in more than one piece.
+        reported here: ``from_meshio`` renumbers clockwise cells before), or a
+        mesh in more than one piece.
     """
 
     points: np.ndarray
@@ -206,7 +211,8 @@ class PlaneMesh:
 
         X, _ = get_quadrature(smesh.refdom, _INTORDER[self.cell_type])
         X = np.hstack([X, np.asarray(smesh.elem().doflocs, dtype=float).T])
-        det = smesh.mapping().detDF(X)  # (n_cells, n_points), signed
+        J = smesh.mapping().DF(X)  # (2, 2, n_cells, n_points); detDF raises on an exact 0
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]  # signed
         corners = self.points[self.cells[:, : _CORNERS[self.cell_type]]]
         diam2 = np.max(
             np.sum((corners[:, :, None, :] - corners[:, None, :, :]) ** 2, axis=-1), axis=(1, 2)
@@ -222,8 +228,9 @@ class PlaneMesh:
                 f"area ({inverted.size} such cell(s): {_quote(inverted)}). Order each cell's "
                 "corners counter-clockwise (gmsh: 'Reverse Surface{...};' or "
                 "gmsh.model.mesh.setReverse before meshing) "
-                "and keep its mid-side nodes between their corners; flexdae does not reorient "
-                "cells itself"
+                "and keep its mid-side nodes between their corners. read_mesh and "
+                "PlaneMesh.from_meshio renumber clockwise cells themselves, so a cell they "
+                "pass on inverted is folded"
             )
         if degenerate.size:
             e = int(degenerate[0])
@@ -277,7 +284,9 @@ class PlaneMesh:
           ``flexdae mesh`` writes to VTU files.
 
         Nodes that no 2D cell uses (gmsh geometry points) are dropped (logged
-        at INFO) and the node sets renumbered.
+        at INFO) and the node sets renumbered. Cells numbered clockwise are
+        renumbered counter-clockwise, mid-side and centre nodes with them
+        (logged at INFO with their count); folded cells stay an error.
 
         Parameters
         ----------
@@ -363,6 +372,16 @@ class PlaneMesh:
                     )
                 remapped[key] = kept[kept >= 0]
             sets = remapped
+        cells, flipped = _counter_clockwise(cell_type, pts, cells)
+        if flipped:
+            log.info(
+                "%s: reoriented %d of %d %s cells numbered clockwise (node order reversed, "
+                "mid-side nodes with their edges)",
+                where,
+                flipped,
+                cells.shape[0],
+                cell_type,
+            )
         return cls(pts, cell_type, cells, sets, name=name)
 
     def with_node_set(self, name: str, nodes) -> PlaneMesh:
@@ -498,6 +517,39 @@ class PlaneMesh:
         return smesh, skfem.ElementVector(elem_cls())
 
 
+#: local node order of each cell type's mirror image: corners reversed from corner 0,
+#: each mid-side node with its edge (0-1 becomes 1-0, the last edge), a centre kept
+_REVERSED = {
+    "triangle": [0, 2, 1],
+    "triangle6": [0, 2, 1, 5, 4, 3],
+    "quad": [0, 3, 2, 1],
+    "quad9": [0, 3, 2, 1, 7, 6, 5, 4, 8],
+}
+
+
+def _counter_clockwise(cell_type: str, points: np.ndarray, cells: np.ndarray):
+    """Cells with the clockwise ones renumbered counter-clockwise, and how many were.
+
+    A cell is clockwise when the signed (shoelace) area of its corner polygon
+    is negative; its nodes are then permuted by ``_REVERSED``, which keeps the
+    same cell and its mid-side and centre nodes on their edges. A folded cell
+    (corner polygon self-intersecting, or a mid-side node beyond its edge's
+    neighbours) is not a matter of numbering: PlaneMesh's Jacobian check still
+    refuses it.
+    """
+    if cell_type not in _REVERSED:
+        return cells, 0
+    c = points[cells[:, : _CORNERS[cell_type]]]  # (n_cells, corners, 2)
+    x, y = c[..., 0], c[..., 1]
+    area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    clockwise = area2 < 0.0
+    if not clockwise.any():
+        return cells, 0
+    cells = cells.copy()
+    cells[clockwise] = cells[clockwise][:, _REVERSED[cell_type]]
+    return cells, int(clockwise.sum())
+
+
 def _meshio_node_sets(mesh, blocks) -> dict[str, np.ndarray]:
     """Node sets of a meshio mesh (see PlaneMesh.from_meshio), 0-based, before renumbering."""
     found: dict[str, list[np.ndarray]] = {}
@@ -550,8 +602,24 @@ def read_mesh(path) -> PlaneMesh:
     path = Path(path)
     if not path.is_file():
         raise MeshError(f"mesh file {str(path)!r} does not exist")
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        blank = size <= 4096 and not f.read(4096).strip()
+    if blank:  # meshio's gmsh reader: "need at least one array to concatenate"
+        raise MeshError(
+            f"mesh file {str(path)!r} is empty ({size} bytes, no text); write the mesh again"
+        )
+    said = io.StringIO()
     try:
-        mesh = meshio.read(path)
+        # meshio prints a reader's ReadError and calls sys.exit(1) when no reader
+        # succeeds (meshio._helpers._read_file): keep what it said for the message
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(path)
+    except SystemExit:
+        text = " ".join(_ANSI.sub("", said.getvalue()).split()) or "no reason given"
+        raise MeshError(
+            f"mesh file {str(path)!r}: meshio cannot read it: {text}"
+        ) from None
     except Exception as e:  # meshio raises ReadError, KeyError, ValueError... by format
         raise MeshError(f"mesh file {str(path)!r}: meshio cannot read it: {e}") from e
     return PlaneMesh.from_meshio(mesh, name=str(path))
