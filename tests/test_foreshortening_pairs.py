@@ -33,7 +33,7 @@ L = ROD_LENGTH  # [m]
 SECTION = Section.circle(ROD_DIAMETER)
 MATERIAL = Material(2.0e11, ROD_MASS / (L * SECTION.area))
 MASSES = ["lumped", "consistent"]
-LOGGER = "flexdae.modes.sets"
+LOGGER = "flexdae.modes.foreshortening"
 
 
 def rod(elements: int = 16, mass: str = "lumped") -> Beam:

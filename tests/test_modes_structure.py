@@ -611,7 +611,7 @@ def test_the_sparse_singularity_test_is_blind_to_the_dofs_scale():
     path's test runs on the Jacobi-scaled matrix and accepts it (before the fix a
     properly supported 94k-DOF strip with an RBE3 load point was refused at an
     estimate of 3.0e14); a matrix with a true null vector is still refused."""
-    from flexdae.modes.sets import _factorise
+    from flexdae.modes.linalg import _factorise
 
     n = 50
     K = sp.diags([-np.ones(n - 1), 2.5 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()

@@ -34,7 +34,8 @@ from flexdae.errors import (
     check_positive,
     check_vector,
 )
-from flexdae.modes.sets import Invariants, ModeSet
+from flexdae.modes.basis import ModeSet
+from flexdae.modes.invariants import Invariants
 
 
 def rot(theta: float) -> np.ndarray:

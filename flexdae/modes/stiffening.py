@@ -50,7 +50,7 @@ What the projection keeps and what it neglects
 - It is a Ritz approximation on the body's basis: the nonlinear energy is
   evaluated only on shapes d = Psi q_f. For the lumped-mass ``"Nodal"`` set
   the massless rotations are not coordinates but follow the translations
-  through the *linear* static condensation (``fe.condensation_basis``), so
+  through the *linear* static condensation (``flexdae.fem.beam.condensation_basis``), so
   the nonlinear energy is evaluated on that linear condensation (the
   rotations are not re-condensed with the geometric stiffness): a Ritz
   approximation, an upper bound on buckling loads, that converges with the
@@ -116,7 +116,7 @@ import numpy as np
 from flexdae.errors import InputError
 from flexdae.fem import beam_energy as eq
 from flexdae.fem.beam_exact import cr_local
-from flexdae.modes.sets import ModeSet
+from flexdae.modes.basis import ModeSet
 
 log = logging.getLogger(__name__)
 

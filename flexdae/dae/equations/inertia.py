@@ -2,7 +2,7 @@
 elastic forces, and their derivatives.
 
 Shabana 2005, eqs. 5.96-5.130 (the paper's eq. 12), per body with invariants
-m, c0, J0, C, c_sq, b0, G, M_ff (``flexdae.modes.sets.Invariants``),
+m, c0, J0, C, c_sq, b0, G, M_ff (``flexdae.modes.invariants.Invariants``),
 sbar = c0 + C q_f:
 
     M_RR = m I        M_Rt = B sbar           M_Rf = A C
