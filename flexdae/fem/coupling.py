@@ -81,8 +81,11 @@ class Coupling:
     name : str
         Names the point's DOFs ``f"{name}.x"``, ``.y``, ``.r``. Must not look
         like a node DOF (``"17x"``, ``"node17"``) and has no ``"."``.
-    nodes : str or array of int
-        A node-set name of the mesh, or 0-based node indices.
+    nodes : str, int or array of int
+        A node-set name of the mesh, or 0-based node indices (one index, such
+        as ``PlaneMesh.nearest_node``'s, couples one node: x and y, no
+        rotation). Selectors: ``PlaneMesh.nodes_on_circle`` (a pin hole's
+        edge), ``nodes_on_segment``, ``nodes_in_box``, ``boundary_nodes``.
     kind : {"rbe3", "rbe2"}
         Interpolation (no stiffness) or rigid (see the module docstring).
     point : array_like, shape (2,), optional
@@ -111,10 +114,12 @@ class Coupling:
         check_choice(part, "kind", self.kind, ("rbe3", "rbe2"))
         if not isinstance(self.nodes, str):
             arr = np.asarray(self.nodes)
+            if arr.ndim == 0 and not isinstance(self.nodes, bool | np.bool_):
+                arr = arr.reshape(1)  # one node, e.g. PlaneMesh.nearest_node's index
             if arr.dtype.kind not in "iu" or arr.ndim != 1 or arr.size == 0:
                 raise InputError(
-                    f"{part}: nodes must be a node-set name or a non-empty 1D array of 0-based "
-                    f"node indices, got {self.nodes!r}"
+                    f"{part}: nodes must be a node-set name, a 0-based node index or a "
+                    f"non-empty 1D array of them, got {self.nodes!r}"
                 )
             if np.unique(arr).size != arr.size or arr.min() < 0:
                 raise InputError(f"{part}: nodes must be distinct indices >= 0, got {arr.tolist()}")

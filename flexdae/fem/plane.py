@@ -71,6 +71,11 @@ _Z_TOL = 1e-10  # |z| allowed, relative to the in-plane size of the mesh
 #: point-data masks ``NODESET_PREFIX + name`` (non-zero = member) are node sets
 NODESET_PREFIX = "nodeset:"
 _SHOW = 5  # offending cells or nodes quoted in a message
+#: length units a mesh file may be drawn in: metres per file unit
+LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "in": 0.0254, "ft": 0.3048}
+# plane stress: in-plane size (bounding-box diagonal) over thickness outside this
+# range is reported (a mesh in mm read as m: a 350 mm plate 5 mm thick gives 7e4)
+_ASPECT = (1.0, 5e3)
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")  # colour codes in what meshio prints
 
 
@@ -267,7 +272,7 @@ class PlaneMesh:
 
     # -- construction --------------------------------------------------------
     @classmethod
-    def from_meshio(cls, mesh, name: str | None = None) -> PlaneMesh:
+    def from_meshio(cls, mesh, name: str | None = None, *, unit="m") -> PlaneMesh:
         """The plane mesh of a ``meshio.Mesh``.
 
         The 2D cells must all be of one supported type; z coordinates, if
@@ -293,6 +298,10 @@ class PlaneMesh:
         mesh : meshio.Mesh
         name : str, optional
             What messages call the mesh (default ``"meshio mesh"``).
+        unit : str or float
+            The length unit of the file's coordinates: ``"m"`` (default),
+            ``"cm"``, ``"mm"``, ``"um"``, ``"in"``, ``"ft"``, or metres per file
+            unit. The mesh is in metres after reading.
 
         Raises
         ------
@@ -302,6 +311,7 @@ class PlaneMesh:
         """
         name = "meshio mesh" if name is None else str(name)
         where = f"mesh {name!r}"
+        metres = _metres_per_unit(where, unit)
         blocks = list(getattr(mesh, "cells", None) or [])
         dims = [int(getattr(b, "dim", -1)) for b in blocks]
         solid = sorted({b.type for b, d in zip(blocks, dims) if d == 3})
@@ -372,6 +382,7 @@ class PlaneMesh:
                     )
                 remapped[key] = kept[kept >= 0]
             sets = remapped
+        pts = pts * metres
         cells, flipped = _counter_clockwise(cell_type, pts, cells)
         if flipped:
             log.info(
@@ -487,9 +498,128 @@ class PlaneMesh:
         return nodes
 
     def nearest_node(self, point) -> int:
-        """0-based index of the node nearest to ``point`` (x, y) [m]."""
+        """0-based index of the node nearest to ``point`` (x, y) [m]; a ``Coupling``
+        takes it as its one node (a point without rotation)."""
         p = check_vector("nearest_node", "point", point)
         return int(np.argmin(np.linalg.norm(self.points - p, axis=1)))
+
+    @cached_property
+    def _boundary_edges(self) -> np.ndarray:
+        """Nodes of the edges that only one cell has, shape (n_edges, 2 or 3): the two
+        corners, then the mid-side node of a quadratic cell."""
+        nc = _CORNERS[self.cell_type]
+        k = np.arange(nc)
+        corners = self.cells[:, np.stack([k, (k + 1) % nc], axis=1)]  # (cells, nc, 2)
+        edges = corners.reshape(-1, 2)
+        if self.order == 2:
+            edges = np.column_stack([edges, self.cells[:, nc : 2 * nc].reshape(-1)])
+        key = np.sort(edges[:, :2], axis=1)
+        _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        return edges[count[inverse.ravel()] == 1]
+
+    def boundary_nodes(self) -> np.ndarray:
+        """0-based indices of the nodes on the mesh's boundary, the outer edge and the
+        edges of its holes (corners and mid-side nodes of the edges one cell has)."""
+        return np.unique(self._boundary_edges)
+
+    def nodes_on_circle(
+        self, centre, radius: float, *, tol: float | None = None, angles=None, boundary: bool = True
+    ) -> np.ndarray:
+        """0-based indices of the nodes at ``radius`` from ``centre``: a pin hole's edge.
+
+        Parameters
+        ----------
+        centre : array_like, shape (2,)
+            Centre of the circle (x, y) [m].
+        radius : float
+            [m].
+        tol : float, optional
+            Allowed | |X - centre| - radius | [m]; default 1e-3 times the radius
+            (a hole's nodes lie on the circle to the mesher's round-off; a chord's
+            mid-side node of a straight-edged cell is inside by r (1 - cos(h / 2r))).
+        angles : (float, float), optional
+            An arc only: polar angles from ``angles[0]`` counter-clockwise to
+            ``angles[1]`` [rad], ends included; default the whole circle.
+        boundary : bool
+            Only nodes on the boundary (default: a hole's edge); False for a circle
+            of interior nodes.
+
+        Raises
+        ------
+        MeshError
+            If no node is that close (the message gives the nearest radius found).
+        """
+        part = f"PlaneMesh {self.name!r}: nodes_on_circle"
+        c = check_vector(part, "centre", centre)
+        r = check_positive(part, "radius", radius)
+        tol = 1e-3 * r if tol is None else check_positive(part, "tol", tol)
+        candidates = self.boundary_nodes() if boundary else np.arange(self.n_nodes)
+        d = self.points[candidates] - c
+        rho = np.linalg.norm(d, axis=1)
+        keep = np.abs(rho - r) <= tol
+        where = "boundary node" if boundary else "node"
+        if angles is not None:
+            a0, a1 = check_vector(part, "angles", angles)
+            phi = np.mod(np.arctan2(d[:, 1], d[:, 0]) - a0, 2 * np.pi)
+            span = np.mod(a1 - a0, 2 * np.pi) or 2 * np.pi
+            eps = 1e-12 * (2 * np.pi)
+            keep &= (phi <= span + eps) | (phi >= 2 * np.pi - eps)
+            where += f" between {a0:.4g} and {a1:.4g} rad"
+        nodes = candidates[keep]
+        if nodes.size == 0:
+            k = int(np.argmin(np.abs(rho - r)))
+            raise MeshError(
+                f"{part}: no {where} within {tol:.3g} m of the circle of radius {r:.6g} m "
+                f"about {c.tolist()} (the nearest is node index {int(candidates[k])} at "
+                f"radius {rho[k]:.6g} m); check the centre and radius, or raise tol"
+            )
+        return nodes
+
+    # -- transformations -----------------------------------------------------
+    def transformed(
+        self, *, scale: float = 1.0, angle: float = 0.0, about=(0.0, 0.0), offset=(0.0, 0.0)
+    ) -> PlaneMesh:
+        """A new mesh X' = about + scale R(angle) (X - about) + offset, node sets kept.
+
+        Parameters
+        ----------
+        scale : float
+            Positive length factor, e.g. 1e-3 for a mesh drawn in mm.
+        angle : float
+            Rotation, counter-clockwise [rad].
+        about : array_like, shape (2,)
+            Fixed point of the scaling and the rotation [m].
+        offset : array_like, shape (2,)
+            Translation applied last [m].
+        """
+        part = f"PlaneMesh {self.name!r}: transformed"
+        k = check_positive(part, "scale", scale)
+        a = float(check_vector(part, "angle", [angle, 0.0])[0])
+        c = check_vector(part, "about", about)
+        t = check_vector(part, "offset", offset)
+        R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        pts = c + k * (self.points - c) @ R.T + t
+        return replace(self, points=pts, node_sets=dict(self.node_sets))
+
+    def scaled(self, factor: float, about=(0.0, 0.0)) -> PlaneMesh:
+        """A new mesh scaled by ``factor`` about ``about`` (1e-3: a mesh in mm to m)."""
+        return self.transformed(scale=factor, about=about)
+
+    def rotated(self, angle: float, about=(0.0, 0.0)) -> PlaneMesh:
+        """A new mesh rotated counter-clockwise by ``angle`` [rad] about ``about``."""
+        return self.transformed(angle=angle, about=about)
+
+    def aligned(self, a, b) -> PlaneMesh:
+        """A new mesh moved and rotated so that point ``a`` is the origin and point ``b``
+        lies on the +x axis: the mesh frame of reference conditions
+        ``["A.x", "A.y", "B.y"]`` with pins at ``a`` and ``b`` [m]."""
+        part = f"PlaneMesh {self.name!r}: aligned"
+        a = check_vector(part, "a", a)
+        b = check_vector(part, "b", b)
+        d = b - a
+        if not np.linalg.norm(d) > 0:
+            raise MeshError(f"{part}: a and b are the same point {a.tolist()}")
+        return self.transformed(angle=-float(np.arctan2(d[1], d[0])), about=a, offset=-a)
 
     # -- scikit-fem ----------------------------------------------------------
     def to_skfem(self):
@@ -585,10 +715,21 @@ def _meshio_node_sets(mesh, blocks) -> dict[str, np.ndarray]:
     return {k: np.unique(np.concatenate(v)) for k, v in found.items() if sum(map(len, v))}
 
 
-def read_mesh(path) -> PlaneMesh:
+def _metres_per_unit(where: str, unit) -> float:
+    if isinstance(unit, str):
+        if unit.strip() in LENGTH_UNITS:
+            return LENGTH_UNITS[unit.strip()]
+        check_choice(where, "unit", unit, tuple(LENGTH_UNITS))
+    return check_positive(where, "unit (metres per file unit)", unit)
+
+
+def read_mesh(path, *, unit="m") -> PlaneMesh:
     """Read a plane mesh from a file meshio reads (gmsh .msh, .vtu, .xdmf, ...).
 
-    See ``PlaneMesh.from_meshio`` for the node sets and the checks.
+    See ``PlaneMesh.from_meshio`` for the node sets and the checks, and for
+    ``unit``, the length unit the file is drawn in (``"mm"``: coordinates in
+    millimetres; default metres). ``PlaneElastic`` reports a plate whose size
+    is implausible for its thickness (a mesh in mm read as metres).
 
     Raises
     ------
@@ -602,6 +743,7 @@ def read_mesh(path) -> PlaneMesh:
     path = Path(path)
     if not path.is_file():
         raise MeshError(f"mesh file {str(path)!r} does not exist")
+    _metres_per_unit(f"read_mesh {str(path)!r}", unit)
     size = path.stat().st_size
     with path.open("rb") as f:
         blank = size <= 4096 and not f.read(4096).strip()
@@ -617,12 +759,10 @@ def read_mesh(path) -> PlaneMesh:
             mesh = meshio.read(path)
     except SystemExit:
         text = " ".join(_ANSI.sub("", said.getvalue()).split()) or "no reason given"
-        raise MeshError(
-            f"mesh file {str(path)!r}: meshio cannot read it: {text}"
-        ) from None
+        raise MeshError(f"mesh file {str(path)!r}: meshio cannot read it: {text}") from None
     except Exception as e:  # meshio raises ReadError, KeyError, ValueError... by format
         raise MeshError(f"mesh file {str(path)!r}: meshio cannot read it: {e}") from e
-    return PlaneMesh.from_meshio(mesh, name=str(path))
+    return PlaneMesh.from_meshio(mesh, name=str(path), unit=unit)
 
 
 # -- plane elasticity ---------------------------------------------------------
@@ -737,6 +877,35 @@ class PlaneElastic:
         )
         check_choice("PlaneElastic", "plane", self.plane, ("stress", "strain"))
         check_choice("PlaneElastic", "mass", self.mass, ("consistent", "lumped"))
+        if self.plane == "stress":
+            self._check_proportions()
+
+    def _check_proportions(self) -> None:
+        """Log a warning when the plate's in-plane size over its thickness is outside
+        ``_ASPECT``: a mesh drawn in mm and read as metres (or a thickness in mm)."""
+        size, t = self.mesh.size_scale, self.thickness
+        ratio = size / t
+        if _ASPECT[0] <= ratio <= _ASPECT[1]:
+            return
+        mass = self.material.density * t * float(np.sum(self._basis.dx))
+        if ratio > _ASPECT[1]:
+            hint = (
+                "was the mesh drawn in mm? read it with read_mesh(path, unit='mm') or "
+                "scale it with mesh.scaled(1e-3)"
+            )
+        else:
+            hint = "plane stress is for thin plates; is the thickness in mm instead of m?"
+        log.warning(
+            "PlaneElastic on mesh %r: the mesh is %.3g m across and %.3g m thick (ratio "
+            "%.3g, plausible %g..%g), a plate of %.4g kg; %s",
+            self.mesh.name,
+            size,
+            t,
+            ratio,
+            *_ASPECT,
+            mass,
+            hint,
+        )
 
     def __repr__(self) -> str:
         return (

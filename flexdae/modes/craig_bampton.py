@@ -14,6 +14,7 @@ from flexdae.modes.linalg import _Problem
 from flexdae.modes.structure import (
     SIMPLY_SUPPORTED,
     _check_structure,
+    check_frame,
     check_restrained,
     reference_dofs,
 )
@@ -52,6 +53,7 @@ def craig_bampton(structure, interface, n_normal: int, *, reference=SIMPLY_SUPPO
         raise ModeSetError(f"craig_bampton: n_normal must be an integer >= 0, got {n_normal!r}")
     fixed = reference_dofs(structure, reference)
     check_restrained(structure, fixed)
+    check_frame(structure, fixed)
     idx = [structure.dof(d) for d in interface]
     if len(set(idx)) != len(idx):
         raise ModeSetError(f"craig_bampton: interface {list(interface)} repeats a DOF")

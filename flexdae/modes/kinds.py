@@ -27,12 +27,14 @@ import scipy.sparse.linalg as spla
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import condensation_basis
 from flexdae.modes.linalg import _COND_MAX, _fix_signs, _Problem
+from flexdae.modes.structure import rigid_basis
 
 log = logging.getLogger(__name__)
 
 __all__ = [
     "attachment_mode",
     "constraint_mode",
+    "free_modes",
     "normal_modes",
     "residual_attachment_mode",
 ]
@@ -135,6 +137,92 @@ def _normal_modes_sparse(p: _Problem, n: int):
     V = V / np.sqrt(np.einsum("ij,ij->j", V, p.M @ V))
     _fix_signs(V)
     return p.expand(V), np.sqrt(np.clip(lam, 0.0, None))
+
+
+def free_modes(structure, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The n lowest elastic normal modes of the free structure (nothing held).
+
+    The eigenproblem K phi = w^2 M phi of the unconstrained structure has the
+    three rigid motions R (``rigid_basis``) at w = 0; the elastic modes are the
+    next n, M-orthogonal to R: Tr^T M phi = 0 and (rotation)^T M phi = 0, the
+    linearised mean-axis (Tisserand) conditions, so a body frame on them
+    follows the body's centre of mass and mean rotation (Shabana 2005,
+    sec. 5.6; Craig 1981, sec. 14.4). Dense path: the problem is solved on the
+    M-orthogonal complement of R (exactly, after condensing massless DOFs);
+    sparse path: shift-invert Lanczos about a small negative shift finds the
+    n + 3 lowest modes and the three of w ~ 0 are dropped.
+
+    Returns
+    -------
+    Phi : ndarray, shape (ndof, n)
+        Mass-normalised, ascending, largest entry of each positive.
+    omega : ndarray, shape (n,) [rad/s]
+
+    Raises
+    ------
+    ModeSetError
+        Too many modes, or a zero-frequency mode beyond the three rigid motions
+        (a mechanism: a part or DOF without stiffness).
+    """
+    return _free_modes(_Problem(structure, ()), n)
+
+
+def _free_modes(p: _Problem, n: int):
+    R = rigid_basis(p.structure)
+    if n == 0:
+        return np.zeros((p.structure.ndof, 0)), np.zeros(0)
+    if p.sparse and n + 3 < p.free.size - 1:
+        lam, Phi = _free_modes_sparse(p, n)
+        scale = float(p.K.diagonal().sum() / p.M.diagonal().sum())
+    else:
+        K = p.K.toarray() if sp.issparse(p.K) else p.K
+        M = p.M.toarray() if sp.issparse(p.M) else p.M
+        T = condensation_basis(K, M)  # massless DOFs (lumped beam rotations) out
+        kept = np.flatnonzero(~(np.all(M == 0, axis=1) & np.all(M == 0, axis=0)))
+        Kc, Mc = T.T @ K @ T, T.T @ M @ T
+        if n > Kc.shape[0] - 3:
+            raise ModeSetError(
+                f"{n} free-free normal modes asked for, but the {p.what} has only "
+                f"{Kc.shape[0]} DOFs with mass, three of them its rigid motions"
+            )
+        Q = sla.null_space((Mc @ R[kept]).T)  # M-orthogonal complement of R, (n_t, n_t - 3)
+        Kq, Mq = Q.T @ Kc @ Q, Q.T @ Mc @ Q
+        lam, V = sla.eigh(0.5 * (Kq + Kq.T), 0.5 * (Mq + Mq.T), subset_by_index=[0, n - 1])
+        Phi = T @ (Q @ V)
+        scale = float(np.trace(Kc) / np.trace(Mc))
+    if not lam[0] > 1e-10 * scale:
+        raise ModeSetError(
+            f"the free {p.what} has a mode of zero frequency besides its three rigid "
+            f"motions (w^2 = {lam[0]:.3e}, against K/M ~ {scale:.3e}): a mechanism, a part "
+            "or DOF without stiffness; couple or remove it"
+        )
+    MR = p.M @ R
+    Phi = Phi - R @ np.linalg.solve(R.T @ MR, MR.T @ Phi)  # round-off of the M-orthogonality
+    Phi = Phi / np.sqrt(np.einsum("ij,ij->j", Phi, p.M @ Phi))
+    _fix_signs(Phi)
+    return Phi, np.sqrt(lam)
+
+
+def _free_modes_sparse(p: _Problem, n: int):
+    """The n lowest elastic modes of a free sparse structure: eigsh in shift-invert
+    mode about sigma = -1e-6 trace(K) / trace(M) (K - sigma M is positive definite,
+    factorised once); the three lowest of the n + 3 found are the rigid motions."""
+    scale = float(p.K.diagonal().sum() / p.M.diagonal().sum())
+    sigma = -1e-6 * scale
+    A = sp.csc_array(p.K - sigma * p.M)
+    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A")
+    nf = p.free.size
+    op = spla.LinearOperator((nf, nf), matvec=lu.solve, matmat=lu.solve, dtype=float)
+    v0 = np.random.default_rng(0).standard_normal(nf)
+    try:
+        lam, V = spla.eigsh(p.K, k=n + 3, M=p.M, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=0.0)
+    except spla.ArpackNoConvergence as e:
+        raise ModeSetError(
+            f"{n} free-free normal modes of the {p.what} ({nf} DOFs): the shift-invert "
+            f"Lanczos iteration (eigsh) did not converge ({e}); ask for fewer modes"
+        ) from None
+    order = np.argsort(lam)
+    return lam[order][3:], V[:, order][:, 3:]
 
 
 def attachment_mode(structure, fixed, dof) -> np.ndarray:

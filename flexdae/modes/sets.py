@@ -60,29 +60,36 @@ from flexdae.modes.invariants import ITILDE, Invariants
 from flexdae.modes.kinds import (
     _attachment,
     _constraint,
+    _free_modes,
     _normal_modes,
     _residual_attachment,
     _residual_constraint,
     attachment_mode,
     constraint_mode,
+    free_modes,
     normal_modes,
     residual_attachment_mode,
 )
 from flexdae.modes.linalg import SPARSE_MIN_DOFS, _banded_order, _Problem
 from flexdae.modes.parse import _BEAM_ATTACH, _BEAM_CONSTRAINT, _pick, parse_set
 from flexdae.modes.structure import (
+    _EXAMPLE_REFERENCE,
     CANTILEVER,
+    FREE,
     PROTOCOL,
     SIMPLY_SUPPORTED,
     _check_structure,
     _dof_examples,
     _what,
+    check_frame,
     check_restrained,
     reference_dofs,
+    rigid_basis,
 )
 
 __all__ = [
     "CANTILEVER",
+    "FREE",
     "ITILDE",
     "PROTOCOL",
     "SIMPLY_SUPPORTED",
@@ -90,14 +97,17 @@ __all__ = [
     "Invariants",
     "ModeSet",
     "attachment_mode",
+    "check_frame",
     "check_restrained",
     "constraint_mode",
     "craig_bampton",
+    "free_modes",
     "mode_set",
     "normal_modes",
     "parse_set",
     "reference_dofs",
     "residual_attachment_mode",
+    "rigid_basis",
 ]
 
 
@@ -123,7 +133,11 @@ def mode_set(
         memory-bound (and its frequencies come from a dense m x m eigh).
     reference : str or list of DOF names
         Reference conditions of the body frame (see ``reference_dofs``); a
-        structure that is not a beam needs the list, e.g. ``["A.x", "A.y", "B.y"]``.
+        structure that is not a beam needs the list, e.g. ``["A.x", "A.y", "B.y"]``
+        (checked: B must lie on the x axis through A, ``check_frame``).
+        ``"free"``: no reference conditions, the set ``"kN"`` of the k lowest
+        free-free elastic modes, M-orthogonal to the rigid motions (mean axes,
+        ``flexdae.modes.kinds.free_modes``).
     attach_dofs, constraint_dofs : sequence of DOF names
         DOFs of the attachment / constraint modes, in order (default ``("2y",)``
         on a beam; another structure needs them given, here or in the set string).
@@ -150,13 +164,16 @@ def mode_set(
             "-1/2 int psi_i' psi_j' dx along a beam's axis), and this is a mesh body "
             f"({type(structure).__name__}); drop the F token"
         )
-    fixed = reference_dofs(structure, reference)
-    check_restrained(structure, fixed)
-    p = _Problem(structure, fixed)
     if rotations not in ("condensed", "coordinates"):
         raise ModeSetError(
             f"mode_set: rotations must be 'condensed' or 'coordinates', got {rotations!r}"
         )
+    fixed = reference_dofs(structure, reference)
+    if isinstance(reference, str) and reference == FREE:
+        return _free_set(structure, spec, tokens)
+    check_restrained(structure, fixed)
+    check_frame(structure, fixed)
+    p = _Problem(structure, fixed)
     if tokens[0][0] == "Nodal":
         condense = is_beam and structure.mass == "lumped" and rotations == "condensed"
         if not condense:
@@ -218,3 +235,21 @@ def mode_set(
         labels += flabels
     Psi = np.hstack(cols)
     return _finish(spec, structure, fixed, Psi, labels)
+
+
+def _free_set(structure, spec: str, tokens) -> ModeSet:
+    """``mode_set(structure, "kN", reference="free")``: k free-free normal modes."""
+    kinds = [k for k, _, _ in tokens]
+    if kinds != ["N"]:
+        raise ModeSetError(
+            f"mode set {spec!r} with reference='free': only normal modes ('kN', e.g. "
+            "'4N') have no reference conditions; static modes need held DOFs (the free "
+            "stiffness is singular) and 'Nodal' holds the rigid motions the frame carries. "
+            f"Give reference conditions (e.g. {_EXAMPLE_REFERENCE}) for {spec!r}"
+        )
+    n = tokens[0][1]
+    try:
+        Phi, _ = _free_modes(_Problem(structure, ()), n)
+    except ModeSetError as e:
+        raise ModeSetError(f"mode set {spec!r}, reference 'free': {e}") from None
+    return _finish(spec, structure, (), Phi, [f"N{j + 1}" for j in range(n)])
