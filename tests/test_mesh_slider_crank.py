@@ -101,6 +101,24 @@ def test_the_strips_fibre_stress_is_the_beams_bending_stress(runs, strip):
     np.testing.assert_allclose(vm, expected, rtol=2e-2)
 
 
+def test_export_vtu_with_the_model_writes_the_strips_stress(runs, strip, tmp_path):
+    """``export_vtu(results, dir, model=model)``, no ``beams=``: the VTU of the peak
+    deflection carries the strip's von Mises stress, and at the mid-span outer fibres
+    it is the beam's |M| c / I (c = h / 2) within 2 %, as ``snapshot`` gives it above."""
+    meshio = pytest.importorskip("meshio")
+    from flexdae.post.export import export_vtu
+
+    k = int(np.argmax(np.abs(sc.probes(runs["beam"])["mid_y_local"])))
+    beams = beams_from_model(sc.build(mass="consistent", elements=32))
+    beam_rod = snapshot(runs["beam"], k, beams=beams)["rod"].cell_data["max_bending_stress"]
+    pvd = export_vtu(runs["mesh"], tmp_path, model=sc.build(mass="consistent", rod_mesh=strip))
+    vtu = meshio.read(pvd.parent / "motion" / f"rod_{k:06d}.vtu")
+    rod = runs["mesh"].bodies["rod"]
+    fibre = (np.abs(rod.x0 - sc.ROD_LENGTH / 2) < 1e-9) & (np.abs(np.abs(rod.y0) - H / 2) < 1e-9)
+    expected = beam_rod[len(beam_rod) // 2] * (H / 2) / (sc.ROD_DIAMETER / 2)
+    np.testing.assert_allclose(vtu.point_data["von_mises"][fibre], expected, rtol=2e-2)
+
+
 def test_mesh_results_keep_their_mesh_through_the_results_file(runs, tmp_path):
     res = runs["mesh"]
     res.save(tmp_path / "results.h5")

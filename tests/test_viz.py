@@ -293,6 +293,36 @@ def test_a_mesh_body_is_drawn_as_its_deformed_cells(rendering, tmp_path):
     assert rows[20.0] > rows[1.0] + 50  # measured 254 against 139 rows
 
 
+def test_animate_colours_a_mesh_body_by_its_stress_by_default(rendering, tmp_path, capsys):
+    """The slider-crank with a strip rod, exported with ``model=`` (no ``beams=``), then
+    ``flexdae animate`` with its default field: the strip is coloured by von Mises
+    stress (the old default, max_bending_stress, is a beam's field and failed); the
+    default is "auto", which on this run means von_mises (``viz.animate._auto_field``),
+    and a beam run keeps max_bending_stress."""
+    from flexdae.cli import main
+    from viz.animate import _auto_field, load_series
+
+    path = tmp_path / "strip.vtu"
+    fd.write_mesh(fd.strip_mesh(sc.ROD_LENGTH, 5.4994e-3, 16, 2, order=2), path)
+    res = sc.run(rod_mesh=str(path), t_end=0.005, dt_out=1e-4)
+    model = sc.build(rod_mesh=str(path))
+    pvd = export_vtu(res, tmp_path / "out", model=model, geometry=GEOMETRY, every=10)
+    series = load_series(pvd)
+    assert "von_mises" in series.frames[-1]["rod"].point_data
+    assert _auto_field([series]) == "von_mises"
+    png = tmp_path / "frame.png"
+    args = ["animate", str(pvd), "--out", str(png), "--frame", "5", "--size", f"{W}x{H}"]
+    assert main(args) == 0
+    import imageio.v3 as iio
+
+    img = iio.imread(png)[..., :3]
+    rod = _coloured(img)[:, : int(0.86 * W) - 5]
+    assert rod.sum() > 300
+    assert len(np.unique(img[:, : int(0.86 * W) - 5][rod] // 8, axis=0)) > 10
+    beam_series = load_series(sc.run(t_end=0.001, dt_out=1e-4))
+    assert _auto_field([beam_series]) == "max_bending_stress"
+
+
 @pytest.mark.parametrize("size, views", [((1280, 720), 1), ((640, 360), 1), ((640, 360), 2)])
 def test_frame_text_stays_inside_and_apart(rendering, run, size, views):
     """The animation frame's texts (time, magnification, run labels, the colour

@@ -2,9 +2,10 @@
 
 ``animate(source, "run.mp4")`` draws every flexible body as a tube through its
 deformed centre line, coloured by a field of the export (default the maximum
-bending stress of each element) with a scalar bar, the rigid bodies and the
-ground in grey, a time label and the deformation magnification; the camera is
-fixed and frames the whole motion (bounds taken over all frames first).
+bending stress of each element; a mesh body's von Mises stress) with a scalar
+bar, the rigid bodies and the ground in grey, a time label and the deformation
+magnification; the camera is fixed and frames the whole motion (bounds taken
+over all frames first).
 
 The deformed centre line is the finite-element field itself: between nodes
 the transverse displacement is the element's cubic Hermite interpolation of
@@ -295,6 +296,22 @@ def centre_line(shape: Shape, magnify: float, refine: int) -> np.ndarray:
     return np.column_stack([pts, np.zeros(len(pts))])
 
 
+#: ``field="auto"`` (the default): beams only max_bending_stress, mesh bodies only
+#: von_mises, both kinds displacement (the one field both have), none: one colour
+AUTO_FIELD = "auto"
+
+
+def _auto_field(series_list) -> str | None:
+    """The field ``"auto"`` stands for, from the kinds of flexible body in the frames."""
+    kinds = {s.kind for ser in series_list for f in ser.frames[:1] for s in f.values()}
+    kinds &= {"flexible", "mesh"}
+    if not kinds:
+        return None
+    if kinds == {"flexible"}:
+        return "max_bending_stress"
+    return "von_mises" if kinds == {"mesh"} else "displacement"
+
+
 def _values(shape: Shape, fieldname: str):
     """(values, "point"|"cell") of a field on a flexible body, vectors as magnitudes."""
     if fieldname in shape.cell_data:
@@ -437,6 +454,8 @@ class _Scene:
         check_rendering()
         self.pv = pv = require("pyvista")
         self.series = series_list
+        if field == AUTO_FIELD:
+            field = _auto_field(series_list)
         self.field = field
         self.refine = int(refine)
         if self.refine < 1:
@@ -760,7 +779,7 @@ def animate(
     source,
     out_path,
     *,
-    field: str | None = "max_bending_stress",
+    field: str | None = AUTO_FIELD,
     magnify: float | None = None,
     every: int | None = None,
     fps: float = 30,
@@ -785,7 +804,9 @@ def animate(
         ``.mp4`` (H.264 through imageio-ffmpeg) or ``.gif``.
     field : str or None
         Cell or point array of the flexible bodies to colour by (see
-        ``flexdae.post.export``); vectors by magnitude; None: one colour.
+        ``flexdae.post.export``); vectors by magnitude; None: one colour;
+        ``"auto"`` (default): ``max_bending_stress`` of beams, ``von_mises`` of
+        mesh bodies, ``displacement`` when a run has both.
     magnify : float, optional
         Deformation magnification; default ``default_magnify`` (largest
         deformation 6.7-10 % of the mechanism size). Shown on screen.
@@ -861,7 +882,7 @@ def render_frame(
     index: int = 0,
     out_png=None,
     *,
-    field: str | None = "max_bending_stress",
+    field: str | None = AUTO_FIELD,
     magnify: float | None = None,
     every: int = 1,
     side_by_side=None,

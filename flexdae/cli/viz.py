@@ -123,9 +123,10 @@ def add_export_commands(subparsers) -> None:
     )
     a.add_argument(
         "--field",
-        default="max_bending_stress",
+        default="auto",
         help="cell or point array to colour by (max_bending_stress, axial_force, "
-        "bending_moment_start, displacement, velocity, ...; 'none': one colour)",
+        "bending_moment_start, von_mises, displacement, velocity, ...; 'none': one colour; "
+        "default 'auto': max_bending_stress of beams, von_mises of mesh bodies)",
     )
     a.add_argument("--magnify", type=float, help="deformation magnification (default: auto)")
     a.add_argument(

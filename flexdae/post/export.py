@@ -382,7 +382,17 @@ class _Exporter:
         return names
 
 
-def snapshot(results, k: int, *, beams=None, geometry=None) -> dict[str, Part]:
+def _drawing_of(model, beams) -> dict | None:
+    """``beams`` with every flexible body of ``model`` added (``beams_from_model``);
+    the entries of ``beams`` win."""
+    if model is None:
+        return beams
+    if not hasattr(model, "bodies"):
+        raise InputError(f"model must be a flexdae.Model (the run's), got {model!r:.80}")
+    return {**beams_from_model(model), **(beams or {})}
+
+
+def snapshot(results, k: int, *, model=None, beams=None, geometry=None) -> dict[str, Part]:
     """All bodies (and the ground) at output index ``k`` as ``Part`` objects.
 
     Parameters
@@ -390,23 +400,28 @@ def snapshot(results, k: int, *, beams=None, geometry=None) -> dict[str, Part]:
     results : flexdae.Results
     k : int
         Index into ``results.t``.
-    beams : dict[str, flexdae.Beam or BeamEnergy], optional
-        Beams of the flexible bodies, or their nonlinear energies for bodies of
-        the von Karman or exact theory (``beams_from_model``; see
-        ``element_forces``); without a body's entry its element forces are not
-        computed.
+    model : flexdae.Model, optional
+        The run's model: gives every flexible body's entry of ``beams``
+        (``beams_from_model``), so beams get element forces and mesh bodies
+        stresses without naming them.
+    beams : dict[str, flexdae.Beam, BeamEnergy or PlaneElastic], optional
+        Per flexible body: its beam, or its nonlinear energy for bodies of the
+        von Karman or exact theory (see ``element_forces``), or a mesh body's
+        ``PlaneElastic`` (``stress``, ``von_mises``); without a body's entry
+        its forces or stresses are not computed.
     geometry : dict[str, array_like], optional
         ``{rigid body: body-frame points (k, 2)}`` drawn as a polyline (or a
         list of polylines); ``"ground"``: global points.
     """
-    ex = _Exporter(results, beams, geometry)
+    ex = _Exporter(results, _drawing_of(model, beams), geometry)
     return {name: ex.part(name, k) for name in ex.names()}
 
 
-def iter_snapshots(results, *, beams=None, geometry=None, every: int = 1):
-    """Yield ``(k, t_k, {name: Part})`` for every ``every``-th output time."""
+def iter_snapshots(results, *, model=None, beams=None, geometry=None, every: int = 1):
+    """Yield ``(k, t_k, {name: Part})`` for every ``every``-th output time (``model``,
+    ``beams``, ``geometry`` as in ``snapshot``)."""
     every = _check_every(every)
-    ex = _Exporter(results, beams, geometry)
+    ex = _Exporter(results, _drawing_of(model, beams), geometry)
     names = ex.names()
     for k in range(0, len(results.t), every):
         yield k, float(results.t[k]), {n: ex.part(n, k) for n in names}
@@ -478,6 +493,7 @@ def export_vtu(
     results,
     outdir,
     *,
+    model=None,
     beams: dict | None = None,
     geometry: dict | None = None,
     every: int = 1,
@@ -490,9 +506,11 @@ def export_vtu(
     results : flexdae.Results
     outdir : path-like
         Created if missing; gets ``<name>.pvd`` and the folder ``<name>/``.
-    beams : dict[str, flexdae.Beam or BeamEnergy], optional
-        For the element forces and stresses in each body's beam theory
-        (``beams_from_model(model)``; see ``snapshot``).
+    model : flexdae.Model, optional
+        The run's model: element forces of its beams and stresses of its mesh
+        bodies (``beams_from_model(model)``; see ``snapshot``).
+    beams : dict[str, flexdae.Beam, BeamEnergy or PlaneElastic], optional
+        The same per body, given one by one (entries win over ``model``'s).
     geometry : dict[str, array_like], optional
         Rigid-body polylines in body coordinates and ``"ground"`` in global
         coordinates (see ``snapshot``).
@@ -511,7 +529,9 @@ def export_vtu(
     sub = outdir / _safe(name)
     sub.mkdir(parents=True, exist_ok=True)
     datasets, ground_file, count = [], None, 0
-    for k, t, parts in iter_snapshots(results, beams=beams, geometry=geometry, every=every):
+    for k, t, parts in iter_snapshots(
+        results, model=model, beams=beams, geometry=geometry, every=every
+    ):
         for i, (bname, part) in enumerate(parts.items()):
             if part.kind == "ground":
                 if ground_file is None:
