@@ -288,6 +288,26 @@ def test_free_free_mesh_matches_dense_eigh(nx, path):
         mode_set(s, "Nodal", reference="free")
 
 
+def test_a_free_free_body_spinning_in_space_keeps_its_centre_of_mass():
+    """A strip with its frame origin at its centre of mass, free-free "3N", spun at 300
+    rad/s from rest and undeformed, no force: the centrifugal load sets it vibrating
+    (elastic coordinates up to 6e-6), and with mean-axis modes (C = 0) the frame origin
+    is the centre of mass, which stays put (measured 2e-16 m); energy is kept to the
+    integrator's tolerance (measured 6.5e-8 of the kinetic energy at rtol 1e-8)."""
+    import flexdae as fd
+    from flexdae.post.energy import energy_balance
+
+    m = strip_mesh(0.35, 0.04, 14, 2, cell="quad", order=2).transformed(offset=(-0.175, 0.0))
+    ms = mode_set(CoupledModel(PlaneElastic(m, STEEL, THICK)), "3N", reference="free")
+    np.testing.assert_allclose(ms.invariants.c0, 0.0, atol=1e-15)
+    model = fd.Model("spinning plate").add(fd.FlexibleBody("plate", ms, angular_velocity=300.0))
+    res = fd.simulate(model, 0.02, dt_out=1e-4, rtol=1e-8)
+    c = res.coordinates("plate")
+    assert np.abs(res.q[:, res.bodies["plate"].slice][:, 3:]).max() > 1e-6  # it vibrates
+    assert max(np.abs(c["x"]).max(), np.abs(c["y"]).max()) < 1e-12 * 0.35
+    assert energy_balance(res, model)["max_error"] < 1e-6
+
+
 # -- reference conditions and the line through the pins ---------------------------
 
 

@@ -594,7 +594,10 @@ class PlaneMesh:
         """
         part = f"PlaneMesh {self.name!r}: transformed"
         k = check_positive(part, "scale", scale)
-        a = float(check_vector(part, "angle", [angle, 0.0])[0])
+        real = isinstance(angle, int | float | np.integer | np.floating)
+        if isinstance(angle, bool) or not real or not np.isfinite(angle):
+            raise InputError(f"{part}: angle must be a finite number [rad], got {angle!r}")
+        a = float(angle)
         c = check_vector(part, "about", about)
         t = check_vector(part, "offset", offset)
         R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])

@@ -226,7 +226,11 @@ class FlexibleBody(Body):
         points are its couplings' names and its nodes). Its reference conditions
         define the body frame: for the simply supported set the frame's x axis
         runs from node 1 to node n (a mesh body: through the points whose x, y
-        and y are held).
+        and y are held, the second on the mesh's x axis through the first:
+        ``flexdae.modes.structure.check_frame``). A free-free set
+        (``reference="free"``) gives mean axes: the centre of mass sits at a
+        fixed point of the frame (C = 0) and the deformation has no mean
+        rotation (b0 = 0).
     damping : Damping or None
         Default none, as the paper.
     beam_theory : {"linear", "von-karman", "exact"}
