@@ -286,6 +286,10 @@ def test_free_free_mesh_matches_dense_eigh(nx, path):
         mode_set(s, "2N1C(1x)", reference="free")
     with pytest.raises(ModeSetError, match="only normal modes"):
         mode_set(s, "Nodal", reference="free")
+    from flexdae.modes.sets import craig_bampton
+
+    with pytest.raises(ModeSetError, match="craig_bampton: reference='free'"):
+        craig_bampton(s, ["1x"], 2, reference="free")
 
 
 def test_a_free_free_body_spinning_in_space_keeps_its_centre_of_mass():

@@ -12,6 +12,7 @@ from flexdae.modes.basis import ModeSet, _finish
 from flexdae.modes.kinds import _constraint, _normal_modes
 from flexdae.modes.linalg import _Problem
 from flexdae.modes.structure import (
+    FREE,
     SIMPLY_SUPPORTED,
     _check_structure,
     check_frame,
@@ -51,6 +52,12 @@ def craig_bampton(structure, interface, n_normal: int, *, reference=SIMPLY_SUPPO
         or n_normal < 0
     ):
         raise ModeSetError(f"craig_bampton: n_normal must be an integer >= 0, got {n_normal!r}")
+    if isinstance(reference, str) and reference == FREE:
+        raise ModeSetError(
+            "craig_bampton: reference='free' is for free-free normal modes "
+            "(mode_set(structure, 'kN', reference='free')); a Craig-Bampton set's "
+            "constraint modes need reference conditions that hold the structure"
+        )
     fixed = reference_dofs(structure, reference)
     check_restrained(structure, fixed)
     check_frame(structure, fixed)
