@@ -325,6 +325,8 @@ def test_pins_at_the_same_x_get_a_recommendation_that_works():
         mode_set(up, "2N", reference=["A.x", "A.y", "B.y"])
     msg = str(info.value)
     assert "rotation about [0.0, 0.0]" in msg and "['A.x', 'A.y', 'B.x']" in msg, msg
+    with pytest.raises(ModeSetError, match=r"e\.g\. \['A\.x', 'A\.y', 'B\.y'\]"):
+        mode_set(flat, "2N", reference=["A.x", "A.y", "B.x"])  # and the other way round
     f_up = mode_set(up, "3N", reference=["A.x", "A.y", "B.x"]).frequencies
     f_flat = mode_set(flat, "3N", reference=["A.x", "A.y", "B.y"]).frequencies
     np.testing.assert_allclose(f_up, f_flat, rtol=1e-9)
