@@ -28,7 +28,10 @@ scikit-fem and meshio (the ``mesh`` extra) are imported when first needed.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
+import re
 from collections.abc import Mapping
 from dataclasses import KW_ONLY, dataclass, field, replace
 from functools import cached_property
@@ -68,6 +71,12 @@ _Z_TOL = 1e-10  # |z| allowed, relative to the in-plane size of the mesh
 #: point-data masks ``NODESET_PREFIX + name`` (non-zero = member) are node sets
 NODESET_PREFIX = "nodeset:"
 _SHOW = 5  # offending cells or nodes quoted in a message
+#: length units a mesh file may be drawn in: metres per file unit
+LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "in": 0.0254, "ft": 0.3048}
+# plane stress: in-plane size (bounding-box diagonal) over thickness outside this
+# range is reported (a mesh in mm read as m: a 350 mm plate 5 mm thick gives 7e4)
+_ASPECT = (1.0, 5e3)
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")  # colour codes in what meshio prints
 
 
 def _skfem():
@@ -110,7 +119,8 @@ class PlaneMesh:
         Bad shapes or indices, nodes that no cell uses, an empty node set,
         inverted or degenerate cells (Jacobian determinant <= 0, or tiny
         relative to the cell's size, at a quadrature point or a node; they are
-        reported, never reoriented), or a mesh in more than one piece.
+        reported here: ``from_meshio`` renumbers clockwise cells before), or a
+        mesh in more than one piece.
     """
 
     points: np.ndarray
@@ -206,7 +216,8 @@ class PlaneMesh:
 
         X, _ = get_quadrature(smesh.refdom, _INTORDER[self.cell_type])
         X = np.hstack([X, np.asarray(smesh.elem().doflocs, dtype=float).T])
-        det = smesh.mapping().detDF(X)  # (n_cells, n_points), signed
+        J = smesh.mapping().DF(X)  # (2, 2, n_cells, n_points); detDF raises on an exact 0
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]  # signed
         corners = self.points[self.cells[:, : _CORNERS[self.cell_type]]]
         diam2 = np.max(
             np.sum((corners[:, :, None, :] - corners[:, None, :, :]) ** 2, axis=-1), axis=(1, 2)
@@ -222,8 +233,9 @@ class PlaneMesh:
                 f"area ({inverted.size} such cell(s): {_quote(inverted)}). Order each cell's "
                 "corners counter-clockwise (gmsh: 'Reverse Surface{...};' or "
                 "gmsh.model.mesh.setReverse before meshing) "
-                "and keep its mid-side nodes between their corners; flexdae does not reorient "
-                "cells itself"
+                "and keep its mid-side nodes between their corners. read_mesh and "
+                "PlaneMesh.from_meshio renumber clockwise cells themselves, so a cell they "
+                "pass on inverted is folded"
             )
         if degenerate.size:
             e = int(degenerate[0])
@@ -260,7 +272,7 @@ class PlaneMesh:
 
     # -- construction --------------------------------------------------------
     @classmethod
-    def from_meshio(cls, mesh, name: str | None = None) -> PlaneMesh:
+    def from_meshio(cls, mesh, name: str | None = None, *, unit="m") -> PlaneMesh:
         """The plane mesh of a ``meshio.Mesh``.
 
         The 2D cells must all be of one supported type; z coordinates, if
@@ -277,13 +289,19 @@ class PlaneMesh:
           ``flexdae mesh`` writes to VTU files.
 
         Nodes that no 2D cell uses (gmsh geometry points) are dropped (logged
-        at INFO) and the node sets renumbered.
+        at INFO) and the node sets renumbered. Cells numbered clockwise are
+        renumbered counter-clockwise, mid-side and centre nodes with them
+        (logged at INFO with their count); folded cells stay an error.
 
         Parameters
         ----------
         mesh : meshio.Mesh
         name : str, optional
             What messages call the mesh (default ``"meshio mesh"``).
+        unit : str or float
+            The length unit of the file's coordinates: ``"m"`` (default),
+            ``"cm"``, ``"mm"``, ``"um"``, ``"in"``, ``"ft"``, or metres per file
+            unit. The mesh is in metres after reading.
 
         Raises
         ------
@@ -293,6 +311,7 @@ class PlaneMesh:
         """
         name = "meshio mesh" if name is None else str(name)
         where = f"mesh {name!r}"
+        metres = _metres_per_unit(where, unit)
         blocks = list(getattr(mesh, "cells", None) or [])
         dims = [int(getattr(b, "dim", -1)) for b in blocks]
         solid = sorted({b.type for b, d in zip(blocks, dims) if d == 3})
@@ -363,6 +382,17 @@ class PlaneMesh:
                     )
                 remapped[key] = kept[kept >= 0]
             sets = remapped
+        pts = pts * metres
+        cells, flipped = _counter_clockwise(cell_type, pts, cells)
+        if flipped:
+            log.info(
+                "%s: reoriented %d of %d %s cells numbered clockwise (node order reversed, "
+                "mid-side nodes with their edges)",
+                where,
+                flipped,
+                cells.shape[0],
+                cell_type,
+            )
         return cls(pts, cell_type, cells, sets, name=name)
 
     def with_node_set(self, name: str, nodes) -> PlaneMesh:
@@ -468,9 +498,131 @@ class PlaneMesh:
         return nodes
 
     def nearest_node(self, point) -> int:
-        """0-based index of the node nearest to ``point`` (x, y) [m]."""
+        """0-based index of the node nearest to ``point`` (x, y) [m]; a ``Coupling``
+        takes it as its one node (a point without rotation)."""
         p = check_vector("nearest_node", "point", point)
         return int(np.argmin(np.linalg.norm(self.points - p, axis=1)))
+
+    @cached_property
+    def _boundary_edges(self) -> np.ndarray:
+        """Nodes of the edges that only one cell has, shape (n_edges, 2 or 3): the two
+        corners, then the mid-side node of a quadratic cell."""
+        nc = _CORNERS[self.cell_type]
+        k = np.arange(nc)
+        corners = self.cells[:, np.stack([k, (k + 1) % nc], axis=1)]  # (cells, nc, 2)
+        edges = corners.reshape(-1, 2)
+        if self.order == 2:
+            edges = np.column_stack([edges, self.cells[:, nc : 2 * nc].reshape(-1)])
+        key = np.sort(edges[:, :2], axis=1)
+        _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        return edges[count[inverse.ravel()] == 1]
+
+    def boundary_nodes(self) -> np.ndarray:
+        """0-based indices of the nodes on the mesh's boundary, the outer edge and the
+        edges of its holes (corners and mid-side nodes of the edges one cell has)."""
+        return np.unique(self._boundary_edges)
+
+    def nodes_on_circle(
+        self, centre, radius: float, *, tol: float | None = None, angles=None, boundary: bool = True
+    ) -> np.ndarray:
+        """0-based indices of the nodes at ``radius`` from ``centre``: a pin hole's edge.
+
+        Parameters
+        ----------
+        centre : array_like, shape (2,)
+            Centre of the circle (x, y) [m].
+        radius : float
+            [m].
+        tol : float, optional
+            Allowed | |X - centre| - radius | [m]; default 1e-3 times the radius
+            (a hole's nodes lie on the circle to the mesher's round-off; a chord's
+            mid-side node of a straight-edged cell is inside by r (1 - cos(h / 2r))).
+        angles : (float, float), optional
+            An arc only: polar angles from ``angles[0]`` counter-clockwise to
+            ``angles[1]`` [rad], ends included; default the whole circle.
+        boundary : bool
+            Only nodes on the boundary (default: a hole's edge); False for a circle
+            of interior nodes.
+
+        Raises
+        ------
+        MeshError
+            If no node is that close (the message gives the nearest radius found).
+        """
+        part = f"PlaneMesh {self.name!r}: nodes_on_circle"
+        c = check_vector(part, "centre", centre)
+        r = check_positive(part, "radius", radius)
+        tol = 1e-3 * r if tol is None else check_positive(part, "tol", tol)
+        candidates = self.boundary_nodes() if boundary else np.arange(self.n_nodes)
+        d = self.points[candidates] - c
+        rho = np.linalg.norm(d, axis=1)
+        keep = np.abs(rho - r) <= tol
+        where = "boundary node" if boundary else "node"
+        if angles is not None:
+            a0, a1 = check_vector(part, "angles", angles)
+            phi = np.mod(np.arctan2(d[:, 1], d[:, 0]) - a0, 2 * np.pi)
+            span = np.mod(a1 - a0, 2 * np.pi) or 2 * np.pi
+            eps = 1e-12 * (2 * np.pi)
+            keep &= (phi <= span + eps) | (phi >= 2 * np.pi - eps)
+            where += f" between {a0:.4g} and {a1:.4g} rad"
+        nodes = candidates[keep]
+        if nodes.size == 0:
+            k = int(np.argmin(np.abs(rho - r)))
+            raise MeshError(
+                f"{part}: no {where} within {tol:.3g} m of the circle of radius {r:.6g} m "
+                f"about {c.tolist()} (the nearest is node index {int(candidates[k])} at "
+                f"radius {rho[k]:.6g} m); check the centre and radius, or raise tol"
+            )
+        return nodes
+
+    # -- transformations -----------------------------------------------------
+    def transformed(
+        self, *, scale: float = 1.0, angle: float = 0.0, about=(0.0, 0.0), offset=(0.0, 0.0)
+    ) -> PlaneMesh:
+        """A new mesh X' = about + scale R(angle) (X - about) + offset, node sets kept.
+
+        Parameters
+        ----------
+        scale : float
+            Positive length factor, e.g. 1e-3 for a mesh drawn in mm.
+        angle : float
+            Rotation, counter-clockwise [rad].
+        about : array_like, shape (2,)
+            Fixed point of the scaling and the rotation [m].
+        offset : array_like, shape (2,)
+            Translation applied last [m].
+        """
+        part = f"PlaneMesh {self.name!r}: transformed"
+        k = check_positive(part, "scale", scale)
+        real = isinstance(angle, int | float | np.integer | np.floating)
+        if isinstance(angle, bool) or not real or not np.isfinite(angle):
+            raise InputError(f"{part}: angle must be a finite number [rad], got {angle!r}")
+        a = float(angle)
+        c = check_vector(part, "about", about)
+        t = check_vector(part, "offset", offset)
+        R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        pts = c + k * (self.points - c) @ R.T + t
+        return replace(self, points=pts, node_sets=dict(self.node_sets))
+
+    def scaled(self, factor: float, about=(0.0, 0.0)) -> PlaneMesh:
+        """A new mesh scaled by ``factor`` about ``about`` (1e-3: a mesh in mm to m)."""
+        return self.transformed(scale=factor, about=about)
+
+    def rotated(self, angle: float, about=(0.0, 0.0)) -> PlaneMesh:
+        """A new mesh rotated counter-clockwise by ``angle`` [rad] about ``about``."""
+        return self.transformed(angle=angle, about=about)
+
+    def aligned(self, a, b) -> PlaneMesh:
+        """A new mesh moved and rotated so that point ``a`` is the origin and point ``b``
+        lies on the +x axis: the mesh frame of reference conditions
+        ``["A.x", "A.y", "B.y"]`` with pins at ``a`` and ``b`` [m]."""
+        part = f"PlaneMesh {self.name!r}: aligned"
+        a = check_vector(part, "a", a)
+        b = check_vector(part, "b", b)
+        d = b - a
+        if not np.linalg.norm(d) > 0:
+            raise MeshError(f"{part}: a and b are the same point {a.tolist()}")
+        return self.transformed(angle=-float(np.arctan2(d[1], d[0])), about=a, offset=-a)
 
     # -- scikit-fem ----------------------------------------------------------
     def to_skfem(self):
@@ -496,6 +648,39 @@ class PlaneMesh:
         kw = {"sort_t": False} if self.cell_type == "triangle" else {}
         smesh = mesh_cls(self.points.T.copy(), self.cells.T.copy(), **kw)
         return smesh, skfem.ElementVector(elem_cls())
+
+
+#: local node order of each cell type's mirror image: corners reversed from corner 0,
+#: each mid-side node with its edge (0-1 becomes 1-0, the last edge), a centre kept
+_REVERSED = {
+    "triangle": [0, 2, 1],
+    "triangle6": [0, 2, 1, 5, 4, 3],
+    "quad": [0, 3, 2, 1],
+    "quad9": [0, 3, 2, 1, 7, 6, 5, 4, 8],
+}
+
+
+def _counter_clockwise(cell_type: str, points: np.ndarray, cells: np.ndarray):
+    """Cells with the clockwise ones renumbered counter-clockwise, and how many were.
+
+    A cell is clockwise when the signed (shoelace) area of its corner polygon
+    is negative; its nodes are then permuted by ``_REVERSED``, which keeps the
+    same cell and its mid-side and centre nodes on their edges. A folded cell
+    (corner polygon self-intersecting, or a mid-side node beyond its edge's
+    neighbours) is not a matter of numbering: PlaneMesh's Jacobian check still
+    refuses it.
+    """
+    if cell_type not in _REVERSED:
+        return cells, 0
+    c = points[cells[:, : _CORNERS[cell_type]]]  # (n_cells, corners, 2)
+    x, y = c[..., 0], c[..., 1]
+    area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    clockwise = area2 < 0.0
+    if not clockwise.any():
+        return cells, 0
+    cells = cells.copy()
+    cells[clockwise] = cells[clockwise][:, _REVERSED[cell_type]]
+    return cells, int(clockwise.sum())
 
 
 def _meshio_node_sets(mesh, blocks) -> dict[str, np.ndarray]:
@@ -533,10 +718,21 @@ def _meshio_node_sets(mesh, blocks) -> dict[str, np.ndarray]:
     return {k: np.unique(np.concatenate(v)) for k, v in found.items() if sum(map(len, v))}
 
 
-def read_mesh(path) -> PlaneMesh:
+def _metres_per_unit(where: str, unit) -> float:
+    if isinstance(unit, str):
+        if unit.strip() in LENGTH_UNITS:
+            return LENGTH_UNITS[unit.strip()]
+        check_choice(where, "unit", unit, tuple(LENGTH_UNITS))
+    return check_positive(where, "unit (metres per file unit)", unit)
+
+
+def read_mesh(path, *, unit="m") -> PlaneMesh:
     """Read a plane mesh from a file meshio reads (gmsh .msh, .vtu, .xdmf, ...).
 
-    See ``PlaneMesh.from_meshio`` for the node sets and the checks.
+    See ``PlaneMesh.from_meshio`` for the node sets and the checks, and for
+    ``unit``, the length unit the file is drawn in (``"mm"``: coordinates in
+    millimetres; default metres). ``PlaneElastic`` reports a plate whose size
+    is implausible for its thickness (a mesh in mm read as metres).
 
     Raises
     ------
@@ -550,11 +746,26 @@ def read_mesh(path) -> PlaneMesh:
     path = Path(path)
     if not path.is_file():
         raise MeshError(f"mesh file {str(path)!r} does not exist")
+    _metres_per_unit(f"read_mesh {str(path)!r}", unit)
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        blank = size <= 4096 and not f.read(4096).strip()
+    if blank:  # meshio's gmsh reader: "need at least one array to concatenate"
+        raise MeshError(
+            f"mesh file {str(path)!r} is empty ({size} bytes, no text); write the mesh again"
+        )
+    said = io.StringIO()
     try:
-        mesh = meshio.read(path)
+        # meshio prints a reader's ReadError and calls sys.exit(1) when no reader
+        # succeeds (meshio._helpers._read_file): keep what it said for the message
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(path)
+    except SystemExit:
+        text = " ".join(_ANSI.sub("", said.getvalue()).split()) or "no reason given"
+        raise MeshError(f"mesh file {str(path)!r}: meshio cannot read it: {text}") from None
     except Exception as e:  # meshio raises ReadError, KeyError, ValueError... by format
         raise MeshError(f"mesh file {str(path)!r}: meshio cannot read it: {e}") from e
-    return PlaneMesh.from_meshio(mesh, name=str(path))
+    return PlaneMesh.from_meshio(mesh, name=str(path), unit=unit)
 
 
 # -- plane elasticity ---------------------------------------------------------
@@ -669,6 +880,35 @@ class PlaneElastic:
         )
         check_choice("PlaneElastic", "plane", self.plane, ("stress", "strain"))
         check_choice("PlaneElastic", "mass", self.mass, ("consistent", "lumped"))
+        if self.plane == "stress":
+            self._check_proportions()
+
+    def _check_proportions(self) -> None:
+        """Log a warning when the plate's in-plane size over its thickness is outside
+        ``_ASPECT``: a mesh drawn in mm and read as metres (or a thickness in mm)."""
+        size, t = self.mesh.size_scale, self.thickness
+        ratio = size / t
+        if _ASPECT[0] <= ratio <= _ASPECT[1]:
+            return
+        mass = self.material.density * t * float(np.sum(self._basis.dx))
+        if ratio > _ASPECT[1]:
+            hint = (
+                "was the mesh drawn in mm? read it with read_mesh(path, unit='mm') or "
+                "scale it with mesh.scaled(1e-3)"
+            )
+        else:
+            hint = "plane stress is for thin plates; is the thickness in mm instead of m?"
+        log.warning(
+            "PlaneElastic on mesh %r: the mesh is %.3g m across and %.3g m thick (ratio "
+            "%.3g, plausible %g..%g), a plate of %.4g kg; %s",
+            self.mesh.name,
+            size,
+            t,
+            ratio,
+            *_ASPECT,
+            mass,
+            hint,
+        )
 
     def __repr__(self) -> str:
         return (
