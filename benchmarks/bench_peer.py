@@ -72,6 +72,7 @@ PROCESS_RUNS = (
 )
 PEER_RUNS = ((8, 1e-5), (8, 2e-5), (8, 4e-5), (4, 4e-5))  # (elements, fixed step [s])
 TARGET = 0.01  # the accuracy the ratios are taken at: max mid-span error <= 1 %
+TARGET_REACTIONS = 0.02  # and, for the second pair, low-passed reactions <= 2 %
 LOWPASS_HZ = 1000.0  # errors() also low-passes; only its raw max_rel is used here
 CROSS_CHECK = {"coords": "Nodal", "elements": 32, "mass": "consistent", "rtol": 1e-7}
 
@@ -351,22 +352,35 @@ def figure(rows, path):
 
 
 def ratios(rows, process) -> list[str]:
-    """The two ratios of issue 22, in words: flexdae's setting against the peer's fastest
-    fixed step that reaches ``TARGET`` on the mid-span deflection, in integration time and
-    in whole process (``flexdae run`` against the peer's python process)."""
-    peers = [r for r in rows if r[0].startswith("peer: ") and r[1] <= TARGET]
-    if not peers:
-        return ["no peer run reached the target: no ratios"]
-    best = min(peers, key=lambda r: r[2])
-    out = [f"At <= {100 * TARGET:g} % mid-span the peer's fastest fixed step: {best[0]}."]
-    for name in PROCESS_RUNS:
-        mine = next(r for r in rows if r[0] == f"flexdae: {name}")
-        out.append(
-            f"{name}: integration {mine[2]:.3f} s = {mine[2] / best[2]:.2f} x the peer's "
-            f"{best[2]:.3f} s; whole process (flexdae run) {process[name]:.2f} s = "
-            f"{process[name] / best[5]:.2f} x the peer's {best[5]:.2f} s; mid-span "
-            f"{100 * mine[1]:.2f} %, reactions {100 * mine[7]:.2f} / {100 * mine[8]:.2f} %"
-        )
+    """The two ratios of issue 22, in words: flexdae's runs of ``PROCESS_RUNS`` against
+    the peer's fastest fixed step that reaches ``TARGET`` on the mid-span deflection
+    (and, second, the fastest that also keeps both low-passed reactions within
+    ``TARGET_REACTIONS``), in integration time and in whole process (``flexdae run``
+    against the peer's python process)."""
+    out = []
+    peers = [r for r in rows if r[0].startswith("peer: ")]
+    for what, ok in (
+        (f"<= {100 * TARGET:g} % mid-span", lambda r: r[1] <= TARGET),
+        (
+            f"<= {100 * TARGET:g} % mid-span and <= {100 * TARGET_REACTIONS:g} % reactions",
+            lambda r: r[1] <= TARGET and max(r[7], r[8]) <= TARGET_REACTIONS,
+        ),
+    ):
+        good = [r for r in peers if ok(r)]
+        if not good:
+            out.append(f"no peer run reached {what}: no ratios")
+            continue
+        best = min(good, key=lambda r: r[2])
+        out.append(f"At {what}, the peer's fastest fixed step: {best[0]}.")
+        for name in PROCESS_RUNS:
+            mine = next(r for r in rows if r[0] == f"flexdae: {name}")
+            out.append(
+                f"  {name}: integration {mine[2]:.3f} s = {mine[2] / best[2]:.2f} x the peer's "
+                f"{best[2]:.3f} s; whole process (flexdae run) {process[name]:.2f} s = "
+                f"{process[name] / best[5]:.2f} x the peer's {best[5]:.2f} s; mid-span "
+                f"{100 * mine[1]:.2f} %, reactions {100 * mine[7]:.2f} / {100 * mine[8]:.2f} %"
+                + ("" if ok(mine) else " (not within the targets)")
+            )
     return out
 
 

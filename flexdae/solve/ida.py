@@ -57,6 +57,15 @@ default stays 5, and nodal rods at loose tolerances take ``max_order=2``
 (README, "Geometrically exact beams"). The older measurement on the 4-element
 linear Nodal rod at rtol 1e-6 (orders 3 and 2: 5.2x and 0.7x the steps of order
 5, 6x and 2.3x its wall time) agrees.
+What holds the step on elastic bodies, measured with ``simulate(trace=...)``
+and ``flexdae.solve.budget`` (docs/theory/step_size.md): on the exact nodal rod
+the velocity errors of modes of 2-70 kHz, which nobody looks at, at both
+orders. Quasi-static modes (``FlexibleBody``, ``quasi_static_above``: their
+columns of M dropped, their velocities algebraic and excluded from the error
+test like the multipliers) take them out of the dynamics, and order 5 then runs
+at the stability limit of the highest mode kept (the slider-crank's rod in a
+complete Craig-Bampton set, modes above 3 kHz quasi-static: 5,920 steps
+instead of 87,266).
 Steps are counted as step attempts, from the times of residual calls
 (``stats["steps"]``).
 
@@ -225,8 +234,8 @@ class AcceptedStep:
     ``error`` is IDA's estimate of the step's local error (IDAGetEstLocalErrors)
     and ``weight`` its error weights 1 / (rtol |y_n-1| + atol) (IDAGetErrWeights:
     IDA sets them from the state the step started from), both per DAE variable:
-    the step passed because sqrt(mean((error * weight)**2)) <= 1. ``failures`` counts IDA's error-test and convergence
-    failures since the step before."""
+    the step passed because sqrt(mean((error * weight)**2)) <= 1. ``failures``
+    counts IDA's error-test and convergence failures since the step before."""
 
     t: float
     h: float
