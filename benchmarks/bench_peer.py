@@ -351,6 +351,101 @@ def figure(rows, path):
     return plots.save(fig, path)
 
 
+# -- the spin-up beam (Kane's), Os = 10 rad/s, exact, against the peer's ANCF ---------------
+SPIN = {"spin_rate": 10.0, "beam_theory": "exact", "mass": "consistent"}
+SPIN_FLEXDAE = {
+    "exact Nodal 10 consistent (the case's rtol 1e-5)": {**SPIN, "coords": "Nodal", "elements": 10},
+    "exact 30N on 10 elements (complete), modes above 5 Hz quasi-static": {
+        **SPIN,
+        "coords": "30N",
+        "axial_modes": "none",
+        "elements": 10,
+        "quasi_static_hz": 5.0,
+    },
+    "exact 60N on 20 elements (complete), modes above 5 Hz quasi-static": {
+        **SPIN,
+        "coords": "60N",
+        "axial_modes": "none",
+        "elements": 20,
+        "quasi_static_hz": 5.0,
+    },
+    "exact 60N on 20 elements, modes above 5 Hz quasi-static, rtol 1e-6": {
+        **SPIN,
+        "coords": "60N",
+        "axial_modes": "none",
+        "elements": 20,
+        "quasi_static_hz": 5.0,
+        "rtol": 1e-6,
+    },
+}
+SPIN_PEER = ((10, 5e-3), (10, 2e-3), (10, 1e-3), (20, 2e-3))
+SPIN_REFERENCE = "spin10_e40_h2.5e-4.npz"  # the peer's 40 elements at h = 2.5e-4 s
+SPIN_CHECKS = ("spin10_e40_h1.25e-4.npz", "spin10_e80_h2.5e-4.npz")  # half the step, twice the mesh
+
+
+def spin_error(t, y, ref):
+    """max |tip_transverse - reference| / max |reference| over the run."""
+    return float(np.abs(np.interp(ref["t"], t, y) - ref["tip_transverse"]).max()) / float(
+        np.abs(ref["tip_transverse"]).max()
+    )
+
+
+def spin_table(python, repeat) -> list[str]:
+    """The spin-up rows: the peer's ANCF at fixed steps (new processes) and flexdae's
+    runs (in this process, after a warm-up), against the peer's reference, whose own
+    spread (half the step, twice the mesh) is printed under the table."""
+    out_dir = PEER / "out"
+    ref = dict(np.load(out_dir / SPIN_REFERENCE))
+    lines = [
+        "| spin-up, Os = 10 | max tip error | integration [s] median (min-max) | steps |",
+        "|---|---|---|---|",
+    ]
+    for n, h in SPIN_PEER:
+        runs = []
+        for _ in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                f = Path(tmp) / "run.npz"
+                subprocess.run(
+                    [python, "spin_up_exudyn.py", "--elements", str(n), "--step", str(h)]
+                    + ["--out", str(f)],
+                    cwd=PEER,
+                    check=True,
+                    capture_output=True,
+                )
+                d = np.load(f)
+                runs.append(
+                    (float(d["solve_wall_s"]), spin_error(d["t"], d["tip_transverse"], ref))
+                )
+        a = np.array(runs)
+        lines.append(
+            f"| peer: Exudyn ANCF cable {n}, h = {h:g} | {100 * np.median(a[:, 1]):.2f} % | "
+            f"{np.median(a[:, 0]):.3f} ({a[:, 0].min():.3f}-{a[:, 0].max():.3f}) | fixed |"
+        )
+        print(lines[-1], flush=True)
+    sc = load_case("cases/spin_up_beam.py")
+    sc.run(**{**SPIN_FLEXDAE[list(SPIN_FLEXDAE)[1]], "t_end": 1.0})  # warm-up
+    for name, params in SPIN_FLEXDAE.items():
+        walls = []
+        for _ in range(1 if params["coords"] == "Nodal" else repeat):  # Nodal: ~1 min a run
+            r = sc.run(**params)
+            walls.append(r.stats["wall_time"])
+        err = spin_error(r.t, sc.probes(r)["tip_transverse"], ref)
+        lines.append(
+            f"| flexdae: {name} | {100 * err:.2f} % | {np.median(walls):.3f} "
+            f"({min(walls):.3f}-{max(walls):.3f}) | {r.stats['steps']} |"
+        )
+        print(lines[-1], flush=True)
+    spread = [
+        spin_error(d["t"], d["tip_transverse"], ref)
+        for d in (np.load(out_dir / f) for f in SPIN_CHECKS if (out_dir / f).exists())
+    ]
+    lines.append(
+        f"Reference: the peer's 40 elements at h = 2.5e-4 s; its own spread against half "
+        f"the step and twice the mesh: {', '.join(f'{100 * e:.3f} %' for e in spread)}."
+    )
+    return lines
+
+
 def ratios(rows, process) -> list[str]:
     """The two ratios of issue 22, in words: flexdae's runs of ``PROCESS_RUNS`` against
     the peer's fastest fixed step that reaches ``TARGET`` on the mid-span deflection
@@ -429,6 +524,8 @@ def main():
     for name in PROCESS_RUNS:
         process[name] = float(np.median(flexdae_process(FLEXDAE_RUNS[name], args.repeat)))
     lines += ["", *ratios(rows, process)]
+    if Path(args.peer_python).exists() and (PEER / "out" / SPIN_REFERENCE).exists():
+        lines += ["", *spin_table(args.peer_python, args.repeat)]
     cross = flexdae_runs(sc, CROSS_CHECK, 1, ref)[0]
     lines += [
         "",
