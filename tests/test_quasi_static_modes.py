@@ -107,6 +107,11 @@ def test_quasi_static_modes_follow_the_reduced_closed_form(cb):
     peak = np.abs(y_ref).max()
     assert np.abs(y - y_ref).max() <= 1e-6 * peak
     assert np.ptp(y[r.t > 0.01]) > 0.5 * peak  # it vibrates: not a static answer
+    # the run says what it left quasi-static, and the highest frequency it kept: the
+    # reduced system's (the closed form's), not the body's highest mode
+    assert r.stats["quasi_static_modes"] == {"rod": 22}
+    assert r.stats["stiffest_frequency"] == pytest.approx(w.max(), rel=1e-9)
+    assert "quasi-static modes: rod 22" in r.summary()
 
 
 def test_without_quasi_static_modes_the_body_rings_in_all_of_them(cb):

@@ -466,6 +466,12 @@ class Results:
             f"max drift: position {self.drift['position'].max():.2e}, "
             f"velocity {self.drift['velocity'].max():.2e}",
         ]
+        if s.get("quasi_static_modes"):  # FlexibleBody quasi_static_above
+            lines.append(
+                "quasi-static modes: "
+                + ", ".join(f"{name} {n}" for name, n in s["quasi_static_modes"].items())
+                + f" (the highest dynamic frequency {s['stiffest_frequency'] / (2 * np.pi):.4g} Hz)"
+            )
         hint = stability_hint(s, self.options)
         return "\n".join(lines + ([hint] if hint else []))
 

@@ -1412,6 +1412,12 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
         "last_step": float(counts["h_last"]),
         "mean_step": (t_last - float(t_out[0])) / max(counts["steps"], 1) if n_out else np.nan,
         "stiffest_frequency": stiffest_frequency(system.model),
+        # per flexible body with quasi-static modes: how many of its coordinates
+        "quasi_static_modes": {
+            b.name: int(np.count_nonzero(b.quasi_static))
+            for b in system.model.bodies
+            if np.any(getattr(b, "quasi_static", False))
+        },
         "backend": system.backend_used.get(formulation, opts["backend"]),
         "output_loop": "IDA.step per output" if run.stepping else "one IDA.solve",
         "outputs_held": run.hold,
