@@ -295,6 +295,10 @@ def figure(rows, path):
             ax.set_xlim(*plots.decade_limits([r[col_t] for r in rows]))
             ax.set_ylim(*plots.decade_limits([r[1] for r in rows] + [REFERENCE_ERROR]))
             plots.log_axes(ax)
+            for d, r in pts:  # the peer's fixed steps, by its points
+                if r[0].startswith("peer: "):
+                    c = plots.color(coords.index(d["coordinates"]))
+                    ends.append((r[col_t], r[1], r[0].split(", ", 1)[1], c))
             ax._ends = ends
         axes[0].set_ylabel("max |error| / max |reference| of mid_y_local [-]")
         axes[0].set_title("error against integration time")
