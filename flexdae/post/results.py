@@ -222,6 +222,30 @@ class BodyInfo:
 STABILITY_HINT_STEPS = 5000  # below this many steps the hint is not worth a line
 
 
+VELOCITY_DRIFT_WARN = 10.0  # index 3: a note when the relative velocity drift exceeds this x rtol
+
+
+def index3_warning(stats: dict, rtol: float) -> str:
+    """The a-posteriori note of an index-3 run whose integrated velocities missed their
+    constraints by more than ``VELOCITY_DRIFT_WARN`` x rtol (relative to the run's
+    largest velocity; ``stats["velocity_drift_relative"]``), or "".
+
+    Index 3 error-tests the positions only: IDA neither tests nor converges the
+    velocities and multipliers, so a run can end with positions, velocities and
+    reactions far less accurate than rtol and say nothing; the drift of the
+    integrated velocities is the cheap symptom (tests/test_index3_honest.py)."""
+    rel = stats.get("velocity_drift_relative")
+    if rel is None or not rel > VELOCITY_DRIFT_WARN * rtol:
+        return ""
+    return (
+        f"index 3 did not control the velocities: the integrated ones miss the velocity "
+        f"constraints by {rel:.2e} of the largest velocity ({rel / rtol:.0f} x rtol). Index 3 "
+        "error-tests the positions only, so positions, velocities and reactions may be much "
+        "less accurate than rtol (the reported velocities are projected onto the constraints "
+        "and the reactions recomputed from them); formulation='ggl' controls them"
+    )
+
+
 def stability_hint(stats: dict, options: dict) -> str:
     """A line for ``Results.summary`` when the step looks bound by stability, not rtol.
 
@@ -472,8 +496,9 @@ class Results:
                 + ", ".join(f"{name} {n}" for name, n in s["quasi_static_modes"].items())
                 + f" (the highest dynamic frequency {s['stiffest_frequency'] / (2 * np.pi):.4g} Hz)"
             )
+        note = index3_warning(s, float(self.options.get("rtol", 1e-6)))
         hint = stability_hint(s, self.options)
-        return "\n".join(lines + ([hint] if hint else []))
+        return "\n".join(lines + [x for x in (note, hint) if x])
 
     # -- files --------------------------------------------------------------------
     def save(self, path) -> None:

@@ -210,7 +210,7 @@ from flexdae.errors import (
     check_positive,
 )
 from flexdae.mbs.model import Model
-from flexdae.post.results import BodyInfo, Results, Status, peek
+from flexdae.post.results import BodyInfo, Results, Status, index3_warning, peek
 from flexdae.solve import ida_native, interrupts, outputs
 
 log = logging.getLogger(__name__)
@@ -656,6 +656,13 @@ def simulate(
 
     given = locals()
     opts = _check_options({k: given[k] for k in OPTIONS})
+    if opts["rtol"] < RTOL_FLOOR:
+        log.warning(
+            "simulate: rtol = %g is below %g, near the round-off of the equations; IDA may stop "
+            "with steps near 1e-18 s (then loosen rtol)",
+            opts["rtol"],
+            RTOL_FLOOR,
+        )
     save = outputs.check_save_path(save) if save is not None else None
     resume = _resume_from(initial)
     t0 = check_number("simulate", "t0", t0)
@@ -1133,15 +1140,47 @@ def _add_counters(first: dict | None, then: dict | None) -> dict | None:
     return out
 
 
+RTOL_FLOOR = 1e-11  # below it the equations' round-off meets the tolerance (simulate warns)
 _HINTS = {
-    Status.SOLVER_FAILURE: "try a tighter rtol, formulation='ggl', a smaller max_step, or check "
-    "the model near this time for a singular configuration",
+    Status.SOLVER_FAILURE: "try a tighter rtol, a smaller max_step, or check the model near "
+    "this time for a singular configuration (a dead centre or a toggle position)",
     Status.CALLBACK_ERROR: "an exception was raised while evaluating the model, in a callback or "
     "while writing the outputs",
     Status.DIVERGED: "the elastic coordinates grew without bound: the linear model may be "
     "unstable here (spin rate above the first bending frequency?); try "
     "geometric stiffening or a stiffer body",
 }
+
+
+def _hint(status: Status, formulation: str, rtol: float) -> str:
+    """What to try after a run stopped with ``status``, from what the run was: a
+    solver failure at an rtol near round-off asks for a looser one, one in index 3
+    for GGL first."""
+    if status is not Status.SOLVER_FAILURE:
+        return _HINTS[status]
+    if rtol < 1e-10:
+        return (
+            f"rtol = {rtol:g} is near the round-off of the equations (a few 1e-16 times the "
+            "conditioning of the index-1 system): loosen it to 1e-10 or more"
+            + ("" if formulation == "ggl" else ", or use formulation='ggl'")
+        )
+    if formulation == "index3":
+        return (
+            "use formulation='ggl' (index 3 error-tests the positions only), or " + _HINTS[status]
+        )
+    return _HINTS[status]
+
+
+def _velocity_drift(parts: dict) -> float | None:
+    """max over the outputs of |Phi_q v + Phi_t| of the integrated velocities, divided by
+    the largest velocity of the run (None without outputs or motion)."""
+    drift, v = parts["drift"]["velocity"], parts["v"]
+    scale = float(np.abs(v).max(initial=0.0)) if v.size else 0.0
+    if drift.size == 0 or not scale > 0:
+        return None
+    return float(np.max(drift)) / scale
+
+
 # options not kept in Results
 _PRIVATE = ("progress", "atol", "t_out", "throw", "on_flush", "trace")
 
@@ -1424,12 +1463,18 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
         "flushes": flushes,
         "flush_time": flush_time,
         "t_reached": t_last,
+        # index 3: how far the integrated velocities miss Phi_q v + Phi_t = 0, relative
+        # to the largest velocity (a-posteriori; IDA does not error-test them)
+        "velocity_drift_relative": _velocity_drift(parts) if formulation == "index3" else None,
         # IDA's own statistics (None where ida_native could not reach them)
         **(end.counters or dict.fromkeys(ida_native.COUNTERS)),
     }
     results = Results(
         status=status, message=why, formulation=formulation, stats=stats, options=public, **parts
     )
+    warning = index3_warning(stats, opts["rtol"])
+    if warning:
+        log.warning("simulate: %s", warning)
     if status is Status.REACHED_T_END:
         return results, None
     if status is Status.INTERRUPTED:
@@ -1458,7 +1503,8 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
     error = SolverError(
         f"IDA stopped at t = {t_fail:.6g} s (last output {t_last:.6g} s, last step "
         f"{stats['last_step']:.3e} s, {stats['steps']} steps): {why}{worst}. Hint: "
-        f"{_HINTS[status]}. Partial results up to the last output are in err.results",
+        f"{_hint(status, formulation, opts['rtol'])}. Partial results up to the last output "
+        "are in err.results",
         results=results,
         t=t_fail,
     )
