@@ -35,7 +35,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-CASE = "cases.slider_crank"
+CASE = "flexdae.cases.slider_crank"
 STARTED = time.perf_counter()  # the budget counts from the process start
 
 
@@ -203,7 +203,7 @@ def _per_call(f, seconds: float) -> float:
 
 def run(spec) -> None:
     import flexdae as fd
-    from cases import slider_crank as sc
+    from flexdae.cases import slider_crank as sc
 
     opts, dropped, use_progress = choose_options(fd, sc, spec)
     emit(
@@ -258,7 +258,7 @@ def run(spec) -> None:
 def reference(spec) -> None:
     """The converged reference with flexdae's own work-precision reference run."""
     import flexdae as fd
-    from cases import slider_crank as sc
+    from flexdae.cases import slider_crank as sc
 
     try:
         from flexdae.studies import workprecision as wp

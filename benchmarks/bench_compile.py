@@ -77,7 +77,7 @@ def main(argv=None) -> int:
     lines.append(f"{'scene':58s} {'wall [s]':>8s}  " + " ".join(f"{g:>8s}" for g in groups))
     total = 0.0
     for case, params in SCENES:
-        module = importlib.import_module(f"cases.{case}")
+        module = importlib.import_module(f"flexdae.cases.{case}")
         system = System(module.build(**params))
         listener = Listener()
         t0 = time.perf_counter()

@@ -42,7 +42,7 @@ import numpy as np
 import scipy
 import skfem
 
-from cases.slider_crank import PARAMETERS, ROD_DIAMETER, ROD_LENGTH, ROD_MASS
+from flexdae.cases.slider_crank import PARAMETERS, ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import Material
 from flexdae.fem.coupling import CoupledModel, Coupling

@@ -937,7 +937,7 @@ def main(argv=None) -> None:
         print(f"wrote {scaling_figure(mesh, modes, title, path)}")
         return
     sys.path.insert(0, str(ROOT))
-    from cases import slider_crank as sc
+    from flexdae.cases import slider_crank as sc
     from flexdae.studies import workprecision as wp
 
     check_old(args)

@@ -27,12 +27,15 @@ inertial (first-mode-like) response that 1N1C carries; ``3y`` (mid-span)
 would be closer to the first mode and blur F3. ``2y`` is also the classical
 choice of attachment modes at load points (Craig 1981, sec. 19.3).
 
-Run: ``flexdae run cases/slider_crank.py --set coords=Nodal --out out/``.
+Beside it: ``slider_crank_mesh.py`` (the rod from a mesh file, ``--set
+rod_mesh=PATH``), ``slider_crank_sweeps.py`` (the work-precision grid and the
+stress sweeps) and ``slider_crank_study.py`` (the paper's study).
+
+Run: ``flexdae run slider-crank --set coords=Nodal --out out/`` (or the file,
+``flexdae run cases/slider_crank.py ...``).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -47,6 +50,7 @@ SLIDER_MASS = 3.781e-2  # kg
 ROD_LENGTH = 3.048e-1  # m
 ROD_DIAMETER = 6.350e-3  # m
 ROD_MASS = 7.562e-2  # kg
+YOUNGS_MODULUS = 2.0e11  # Pa, steel (the paper's rod)
 GRAVITY = 9.81  # m/s^2, for the load only
 SLIDER_INERTIA = 1e-6  # kg m^2; the slider does not rotate (locked), any value works
 
@@ -61,7 +65,7 @@ PARAMETERS = {
         "load", "-", "DOF of the attachment modes ('load': y of the loaded node)"
     ),
     "constraint_dof": Parameter("load", "-", "DOF of the constraint modes ('load': as attach_dof)"),
-    "youngs_modulus": Parameter(2.0e11, "Pa", "Young's modulus of the rod"),
+    "youngs_modulus": Parameter(YOUNGS_MODULUS, "Pa", "Young's modulus of the rod"),
     "crank_angle0": Parameter(0.0, "rad", "initial crank angle (0: crank along +X)"),
     "crank_length": Parameter(
         CRANK_LENGTH, "m", "crank length (= rod length: the mechanism passes a singular position)"
@@ -116,8 +120,10 @@ def build(**params) -> fd.Model:
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
     _check_run_parameters(p)
     omega = p["rpm"] * 2 * np.pi / 60
-    if p["rod_mesh"]:
-        modes, A, B, load = _mesh_rod(p)
+    if p["rod_mesh"]:  # the rod as a plane body from a mesh file (a variant)
+        from flexdae.cases.slider_crank_mesh import mesh_rod
+
+        modes, A, B, load = mesh_rod(p)
         return _assemble(p, omega, modes, beam_theory(p, "slider_crank"), A, B, load)
     sec = fd.Section.circle(ROD_DIAMETER)
     rho = ROD_MASS / (ROD_LENGTH * sec.area)
@@ -141,57 +147,6 @@ def build(**params) -> fd.Model:
         rotations="coordinates" if theory == "exact" else "condensed",
     )
     return _assemble(p, omega, modes, theory, 1, n, load_node)
-
-
-def _mesh_rod(p: dict):
-    """The rod as a plane-stress body from ``rod_mesh``: RBE3 couplings ``A`` and ``B``
-    on the end edges x = 0 and x = L (the pins), ``load`` on the nodes across x = L/4;
-    the paper's simply supported frame (A.x, A.y, B.y held); density so that the rod
-    keeps its mass, thickness (default) so that it keeps its cross-section area."""
-    mesh = fd.read_mesh(p["rod_mesh"])
-    X = mesh.points
-    part = f"slider_crank: rod_mesh {p['rod_mesh']!r}"
-    tol = 1e-9 * ROD_LENGTH
-    if not (abs(X[:, 0].min()) < tol and abs(X[:, 0].max() - ROD_LENGTH) < tol):
-        raise fd.MeshError(
-            f"{part} spans x = {X[:, 0].min():g}..{X[:, 0].max():g} m; the rod's side view "
-            f"must run from x = 0 to x = L = {ROD_LENGTH} m"
-        )
-    height = float(X[:, 1].max() - X[:, 1].min())
-    thickness = p["rod_thickness"] or np.pi * ROD_DIAMETER**2 / 4 / height
-    fd.errors.check_positive("slider_crank", "rod_thickness", thickness)
-    across = {}
-    for name, x in (
-        ("A", 0.0),
-        ("B", ROD_LENGTH),
-        ("load", ROD_LENGTH / 4),
-        ("mid", ROD_LENGTH / 2),
-    ):
-        nodes = np.flatnonzero(np.abs(X[:, 0] - x) <= tol)
-        if nodes.size == 0:
-            raise fd.MeshError(
-                f"{part} has no nodes across x = {x:g} m, where the {name!r} section is "
-                "(pins at x = 0 and L, load at L/4, probe at L/2): put a line of nodes there "
-                "(a strip from flexdae mesh strip with nx a multiple of 4 has them)"
-            )
-        across[name] = nodes
-    del across["mid"]  # the probe: the mean of the nodes there (probes), not a coupling
-    couplings = [fd.Coupling(name, nodes) for name, nodes in across.items()]
-
-    def plane(density):
-        material = fd.Material(p["youngs_modulus"], density, poissons_ratio=p["rod_poisson"])
-        return fd.PlaneElastic(mesh, material, thickness, mass=p["mass"])
-
-    rho = ROD_MASS / (plane(1.0).area * thickness)  # the rod's mass
-    dof = {"load": "load.y"}
-    modes = fd.mode_set(
-        fd.CoupledModel(plane(rho), couplings),
-        p["coords"],
-        reference=["A.x", "A.y", "B.y"],
-        attach_dofs=[dof.get(p["attach_dof"], p["attach_dof"])],
-        constraint_dofs=[dof.get(p["constraint_dof"], p["constraint_dof"])],
-    )
-    return modes, "A", "B", "load"
 
 
 def _assemble(p: dict, omega: float, modes, theory: str, A, B, load) -> fd.Model:
@@ -303,124 +258,6 @@ def run(progress=None, simulate_options=None, **params) -> fd.Results:
     p = fd.scene.resolve(PARAMETERS, params, "slider_crank")
     options = fd.scene.solver_options(p, simulate_options)
     return fd.simulate(build(**p), p["t_end"], progress=progress, **options)
-
-
-# -- what the studies need -------------------------------------------------------
-# The work-precision grid (flexdae workprecision; flexdae.studies.workprecision
-# .case_defaults reads these keys):
-#   base, quick_base: parameters of every run (the grid overrides them)
-#   grid, quick_grid: the axes (Cartesian product) or a list of points
-#   reference: parameter overrides of the converged reference run
-#   reference_note: why that reference is converged (goes to the report)
-#   notes: further lines of the report
-WORKPRECISION = {
-    "base": {"dt_out": 1e-4},
-    "grid": {
-        "formulation": ("index3", "ggl"),
-        "coords": ("1A", "1C", "1N", "1N1A", "1N1C", "Nodal", "2N", "4N1C"),
-        "rtol": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9),
-    },
-    "quick_base": {"dt_out": 1e-4, "t_end": 0.025},
-    "quick_grid": {
-        "formulation": ("index3", "ggl"),
-        "coords": ("1N1C", "1N"),
-        "rtol": (1e-3, 1e-5, 1e-7),
-    },
-    "reference": {"coords": "4N1C", "elements": 16, "formulation": "ggl"},
-    "reference_note": (
-        "modal 4N1C on 16 elements (the load at L/4). In the slider-crank study's "
-        "convergence table (flexdae study slider-crank, report.md) 4N1C agrees with Nodal "
-        "coordinates on the same 16 elements to a few 1e-5 in the peak mid-span deflection, "
-        "while the 16-element mesh itself is a few 1e-3 below the mesh-converged value: "
-        "deflection errors below that level are not resolved by this reference. Modal sets "
-        "carry no axial vibration: raw reaction errors of Nodal runs contain their ~2.7 kHz "
-        "axial ringing; compare the low-passed errors for those"
-    ),
-    "notes": (
-        "slider-crank, Nodal runs: at dt_out 1e-4 s the model's higher axial modes alias "
-        "into the low-pass band; use --set dt_out=2e-5 when the low-passed Nodal reactions "
-        "matter",
-    ),
-}
-
-_REV = 60.0 / 2400.0  # s, one crank revolution at the default 2400 rpm
-_E_ROD = 2.0e11  # Pa, the default youngs_modulus
-_E_SCALES = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4)
-
-
-def _rev(rpm: float) -> float:
-    return 60.0 / rpm
-
-
-# The stress sweeps (flexdae stress; flexdae.studies.stress.sweeps_of): name ->
-# list of (label, parameter overrides), full and quick lists; each point runs
-# with every formulation. "size" is the body length the drifts and deflections
-# are measured against; "base" the parameters of every point.
-STRESS_SWEEPS = {
-    "size": ROD_LENGTH,
-    "base": {"coords": "1N1C", "t_end": _REV, "dt_out": 1e-4, "rtol": 1e-6},
-    "full": {
-        "stiffness": [(f"E x {s:g}", {"youngs_modulus": _E_ROD * s}) for s in _E_SCALES],
-        "speed": [
-            (f"{r:g} rpm", {"rpm": float(r), "t_end": _rev(r), "dt_out": _rev(r) / 250})
-            for r in (300, 1000, 2400, 5000, 10000)
-        ],
-        "mesh": [(f"{n} el", {"elements": n}) for n in (4, 8, 16, 32, 64, 128)],
-        "mesh_nodal": [
-            (f"Nodal {n} el", {"coords": "Nodal", "elements": n}) for n in (4, 8, 16, 32, 64, 128)
-        ],
-        # 32 elements, simply supported: 2 x 33 - 3 = 63 DOFs with mass, so up to
-        # 62 normal modes plus the constraint mode fit
-        "modes": [(f"{k}N1C", {"coords": f"{k}N1C", "elements": 32}) for k in (1, 2, 4, 8, 16, 32)],
-        "end_time": [(f"{k} rev", {"t_end": k * _REV, "dt_out": 1e-4}) for k in (1, 10, 100)],
-        "tolerance": [
-            (f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
-        ],
-        "singular": [
-            ("Lc = 0.99 Lr", {"crank_length": 0.99 * ROD_LENGTH}),
-            ("Lc = Lr", {"crank_length": ROD_LENGTH}),
-            ("Lc = Lr, Nodal", {"crank_length": ROD_LENGTH, "coords": "Nodal"}),
-            ("Lc = Lr from pi/2", {"crank_length": ROD_LENGTH, "crank_angle0": math.pi / 2}),
-        ],
-        "toggle": [
-            (f"start {name}", {"crank_angle0": a})
-            for name, a in (
-                ("0", 0.0),
-                ("pi/2", math.pi / 2),
-                ("pi", math.pi),
-                ("3pi/2", 1.5 * math.pi),
-            )
-        ],
-        # the extreme points with the three beam theories side by side (1N1C1F: the
-        # foreshortening shape lets the exact and von Karman rods bend without locking)
-        "theories": [
-            (f"{label} {theory}", {**over, "coords": "1N1C1F", "beam_theory": theory})
-            for label, over in (
-                ("E x 0.01", {"youngs_modulus": _E_ROD * 1e-2}),
-                ("E x 0.1", {"youngs_modulus": _E_ROD * 1e-1}),
-                ("10000 rpm", {"rpm": 1e4, "t_end": _rev(1e4), "dt_out": _rev(1e4) / 250}),
-            )
-            for theory in ("linear", "von-karman", "exact")
-        ],
-    },
-    "quick": {
-        "stiffness": [(f"E x {s:g}", {"youngs_modulus": _E_ROD * s}) for s in (1e-2, 1.0, 1e4)],
-        "speed": [
-            (f"{r:g} rpm", {"rpm": float(r), "t_end": _rev(r), "dt_out": _rev(r) / 250})
-            for r in (300, 10000)
-        ],
-        "mesh": [(f"{n} el", {"elements": n}) for n in (4, 64)],
-        "mesh_nodal": [("Nodal 4 el", {"coords": "Nodal", "elements": 4, "t_end": _REV / 4})],
-        "modes": [(f"{k}N1C", {"coords": f"{k}N1C", "elements": 32}) for k in (1, 8)],
-        "end_time": [(f"{k} rev", {"t_end": k * _REV}) for k in (1, 4)],
-        "tolerance": [(f"{r:g}", {"rtol": r}) for r in (1e-3, 1e-9)],
-        "singular": [
-            ("Lc = Lr", {"crank_length": ROD_LENGTH}),
-            ("Lc = Lr from pi/2", {"crank_length": ROD_LENGTH, "crank_angle0": math.pi / 2}),
-        ],
-        "toggle": [("start pi", {"crank_angle0": math.pi})],
-    },
-}
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ import numpy as np
 import flexdae as fd
 from flexdae.fem.beam import shape_functions
 from flexdae.studies.compare import lowpass as _lowpass
-from flexdae.studies.loader import repo_module
 
 from . import slider_crank as sc
 
@@ -194,7 +193,7 @@ def run_study(out: Path, *, quick: bool = False, echo=print, convergence: bool =
 
 
 def study_figures(runs, out: Path) -> list[Path]:
-    plot_probes = repo_module("viz.plot").plot_probes  # viz/ is loaded by path
+    from flexdae.viz.plot import plot_probes
 
     labels = {
         "mid_y_local": "mid-span local y deformation [m]",

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
 import flexdae as fd
+import flexdae.cases.slider_crank as sc
 from flexdae.cli import main as cli_main
 
 NAN, INF = float("nan"), float("inf")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
 
 

@@ -16,7 +16,7 @@ import logging
 import numpy as np
 import pytest
 
-from cases import four_bar, slider_crank
+from flexdae.cases import four_bar, slider_crank
 from flexdae.dae import compiled
 from flexdae.dae import equations as plain
 from flexdae.dae.equations import absent

@@ -13,7 +13,7 @@ digits: successive differences shrink (ratio < 0.7), and 4N is closer to the
 
 import pytest
 
-from cases import slider_crank_study as study
+from flexdae.cases import slider_crank_study as study
 
 PARAMS = {"t_end": 0.01, "dt_out": 1e-4, "rtol": 1e-7, "initial": "quasi-static"}
 

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank
+from flexdae.cases import slider_crank
 from flexdae.dae import compiled
 from flexdae.dae.system import System
 from tests.oracle import ReferenceSystem

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank
+from flexdae.cases import slider_crank
 from flexdae.post.energy import energy_balance
 
 
@@ -162,7 +162,7 @@ def test_exact_spin_up_converges_at_second_order_with_the_lumped_mesh():
     the other side (Nodal 10 / 20 consistent: -2.766 / -2.774 m, docs/theories). rtol
     1e-7 and max_order 2 (A-stable: order 5 is bound by the stiffest axial mode here,
     see solve.ida) keep the time error near 1e-5 of the peak."""
-    from cases import spin_up_beam
+    from flexdae.cases import spin_up_beam
 
     tips = {}
     for n in (5, 10, 20, 40):

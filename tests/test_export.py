@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
 import flexdae as fd
+import flexdae.cases.slider_crank as sc
 from flexdae.post.export import (
     beams_from_model,
     element_forces,
@@ -295,11 +295,11 @@ def test_core_and_simulation_do_not_import_meshio_or_pyvista():
     code = textwrap.dedent(
         """
         import sys
-        import flexdae, flexdae.post.export, flexdae.cli, cases.slider_crank as sc
+        import flexdae, flexdae.post.export, flexdae.cli, flexdae.cases.slider_crank as sc
         flexdae.cli.build_parser()
         res = sc.run(coords="1N1C", t_end=5e-4, dt_out=1e-4)
         assert res.success
-        import viz
+        import flexdae.viz
         heavy = [m for m in ("meshio", "pyvista", "vtk", "vtkmodules", "imageio")
                  if m in sys.modules]
         print("HEAVY", heavy)

@@ -229,7 +229,7 @@ def test_stress_heat_maps_of_the_docs(folder):
 
 
 def test_probe_histories():
-    from viz.plot import draw_probes
+    from flexdae.viz.plot import draw_probes
 
     t = np.linspace(0, 0.1, 201)
     runs = {
@@ -320,8 +320,8 @@ def test_scaling_figures(tmp_path, caplog):
 
 def test_case_study_figures(tmp_path, caplog):
     """The paper's Figs. 4-5 (mode shapes) and the stiffening study's figure."""
-    from cases import slider_crank as sc
-    from cases import slider_crank_study, stiffening_study
+    from flexdae.cases import slider_crank as sc
+    from flexdae.cases import slider_crank_study, stiffening_study
 
     paths = slider_crank_study.mode_figures(sc.build().body("rod").beam, tmp_path)
     assert [p.name for p in paths] == ["fig4_attachment_modes.png", "fig5_constraint_modes.png"]

@@ -14,7 +14,7 @@ import pytest
 import scipy.linalg as sla
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
 
 OMEGA = 2400 * 2 * np.pi / 60  # crank speed [rad/s]

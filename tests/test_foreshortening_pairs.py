@@ -24,7 +24,7 @@ import re
 import numpy as np
 import pytest
 
-from cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
+from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import Beam, Material, Section
 from flexdae.modes.sets import mode_set

@@ -23,7 +23,7 @@ import pytest
 from scipy.optimize import fsolve
 
 import flexdae as fd
-from cases import four_bar_plate as fb
+from flexdae.cases import four_bar_plate as fb
 from flexdae.post.energy import energy_balance
 
 A_, B_, C_, D_ = fb.CRANK_LENGTH, 0.35, fb.ROCKER_LENGTH, fb.GROUND_LENGTH

@@ -18,8 +18,8 @@ import math
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
 import flexdae as fd
+import flexdae.cases.slider_crank as sc
 from flexdae.studies.stress import Point, run_points
 
 NAN, INF = float("nan"), float("inf")

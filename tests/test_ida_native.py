@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.solve import ida, ida_native
 
 HALF_REV = 0.0125  # half a revolution at 2400 rpm [s]

@@ -390,7 +390,7 @@ def test_nodal_reference_rings_at_the_axial_frequency():
 @pytest.fixture(scope="module", params=["1N", "Nodal"])
 def pair(request):
     """(reference, flexdae) probe histories of one coordinate set on the same times."""
-    import cases.slider_crank as sc
+    import flexdae.cases.slider_crank as sc
 
     coords = request.param
     res = sc.run(

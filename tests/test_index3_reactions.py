@@ -46,7 +46,7 @@ import functools
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
+import flexdae.cases.slider_crank as sc
 from flexdae.dae.system import System
 from flexdae.studies.compare import errors
 

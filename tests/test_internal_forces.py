@@ -36,7 +36,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases.slider_crank import ROD_DIAMETER, ROD_LENGTH
+from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH
 from flexdae.modes.stiffening import ExactBeam, VonKarman
 from flexdae.post.export import beams_from_model, element_forces
 
@@ -269,7 +269,7 @@ def test_linear_body_forces_unchanged():
 def test_beams_from_model_hands_out_each_body_theory():
     """The export's beams: a Beam for a linear body, its energy for the others, so
     that VTU cell data and reports follow ``beam_theory``."""
-    import cases.slider_crank as sc
+    import flexdae.cases.slider_crank as sc
 
     for theory, kind in (("linear", fd.Beam), ("von-karman", VonKarman), ("exact", ExactBeam)):
         beams = beams_from_model(sc.build(coords="Nodal", elements=4, beam_theory=theory))

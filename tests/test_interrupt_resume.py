@@ -38,7 +38,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.errors import OutputError
 from flexdae.post.results import Status
 from flexdae.solve import outputs

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank
+from flexdae.cases import slider_crank
 from flexdae.dae.system import System
 
 RTOL = 1e-6

@@ -1,5 +1,5 @@
-"""The package layout: the core imports no plotting library and no case; cases/ and viz/
-are loaded by path from the repository, not installed.
+"""The package layout: the core imports no plotting library and no case; the repository's
+cases/ and viz/ are installed as flexdae.cases and flexdae.viz.
 
 Expected values: the rules of the README's Layout section. The
 subprocess runs from an empty directory with the repository root removed
@@ -39,16 +39,19 @@ def test_the_core_imports_no_plotting_library_and_no_case():
     assert found == []
 
 
-def test_cases_and_viz_are_not_installed_but_load_by_path(tmp_path):
+def test_cases_and_viz_are_installed_as_flexdae_subpackages(tmp_path):
+    """From an empty folder without the repository on the path: the cases load by name
+    as flexdae.cases.*, the renderer as flexdae.viz; no top-level cases or viz."""
     code = textwrap.dedent(
         """
         import importlib.util
         assert importlib.util.find_spec("cases") is None, "cases is importable"
         assert importlib.util.find_spec("viz") is None, "viz is importable"
-        from flexdae.studies.loader import load_case, repo_module
+        from flexdae.studies.loader import case_table, load_case
         sc = load_case("slider-crank")
-        print(sc.__name__, sc.ROD_LENGTH)
-        print(repo_module("viz.plot").plot_probes.__module__)
+        print(sc.__name__, sc.ROD_LENGTH, case_table(sc, "STRESS_SWEEPS")["size"])
+        import flexdae.viz.plot
+        print(flexdae.viz.plot.plot_probes.__module__)
         """
     )
     keep = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
@@ -63,30 +66,64 @@ def test_cases_and_viz_are_not_installed_but_load_by_path(tmp_path):
         env=env,
     )
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split() == ["cases.slider_crank", "0.3048", "viz.plot"]
+    assert proc.stdout.split() == [
+        "flexdae.cases.slider_crank",
+        "0.3048",
+        "0.3048",
+        "flexdae.viz.plot",
+    ]
 
 
-def test_a_missing_repository_folder_is_named(monkeypatch, tmp_path):
-    monkeypatch.setattr(loader, "repo_root", lambda: tmp_path)
-    with pytest.raises(loader.RepoFolderError, match=r"repository's viz/ folder is not there"):
-        loader.repo_folder("viz")
-    monkeypatch.delitem(sys.modules, "no_such_case", raising=False)
-    with pytest.raises(loader.CaseNotFoundError, match=r"cases/ folder is not there"):
-        loader.load_case("no_such_case")
+def test_pyproject_lists_every_package():
+    """pyproject.toml names the packages of the wheel one by one (package-dir maps
+    cases/ and viz/ into flexdae): none of flexdae/'s may be missing."""
+    import tomllib
+
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in PACKAGE.rglob("__init__.py")} | {
+        "flexdae.cases",
+        "flexdae.viz",
+    }
+    assert listed == found
 
 
-def test_load_case_from_a_file_and_by_name(monkeypatch):
-    """By name: the repository's cases/slider_crank.py (imported as cases.slider_crank,
-    or as slider_crank where a test has put cases/ itself on sys.path)."""
-    monkeypatch.delitem(sys.modules, "slider_crank", raising=False)
+def test_load_case_from_a_file_and_by_name(monkeypatch, tmp_path):
+    """By name, and by the path of a file of the installed cases: one module,
+    flexdae.cases.slider_crank. Any other file: imported under its stem."""
     case_file = (ROOT / "cases" / "slider_crank.py").resolve()
     by_name = loader.load_case("slider-crank")
+    assert by_name.__name__ == "flexdae.cases.slider_crank"
     assert Path(by_name.__file__).resolve() == case_file
-    by_file = loader.load_case(str(case_file))
-    assert by_file.__name__ == "slider_crank"  # a file is imported under its stem
-    assert Path(by_file.__file__).resolve() == case_file
-    monkeypatch.delitem(sys.modules, "slider_crank")
+    assert loader.load_case(str(case_file)) is by_name
+    mine = tmp_path / "my_crank.py"
+    mine.write_text(case_file.read_text())
+    monkeypatch.delitem(sys.modules, "my_crank", raising=False)
+    by_file = loader.load_case(str(mine))
+    assert by_file.__name__ == "my_crank" and by_file is not by_name
+    monkeypatch.delitem(sys.modules, "my_crank")
     with pytest.raises(InputError, match="does not exist"):
         loader.load_case("cases/nothing_here.py")
-    with pytest.raises(InputError, match="nor a case in"):
+    with pytest.raises(loader.CaseNotFoundError, match="nor one of the installed cases"):
         loader.load_case("nothing_here")
+
+
+def test_a_case_s_tables_come_from_its_companion(tmp_path, monkeypatch):
+    """case_table: the case's own table wins; else <case>_sweeps.py beside it; else None."""
+    sc = loader.load_case("slider_crank")
+    assert (
+        loader.case_table(sc, "WORKPRECISION")
+        is __import__("flexdae.cases.slider_crank_sweeps", fromlist=["x"]).WORKPRECISION
+    )
+    (tmp_path / "lonely.py").write_text("X = 1\n")
+    (tmp_path / "paired.py").write_text("X = 1\n")
+    (tmp_path / "paired_sweeps.py").write_text("STRESS_SWEEPS = {'size': 2.0}\n")
+    for name in ("lonely", "paired", "paired_sweeps"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    lonely = loader.load_case(str(tmp_path / "lonely.py"), require=())
+    paired = loader.load_case(str(tmp_path / "paired.py"), require=())
+    assert loader.case_table(lonely, "STRESS_SWEEPS") is None
+    assert loader.case_table(paired, "STRESS_SWEEPS") == {"size": 2.0}
+    for name in ("lonely", "paired", "paired_sweeps"):
+        monkeypatch.delitem(sys.modules, name, raising=False)

@@ -31,8 +31,8 @@ import sys
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
 import flexdae as fd
+import flexdae.cases.slider_crank as sc
 from flexdae.mbs.bodies import rot
 from flexdae.post.energy import energy_balance
 
@@ -191,7 +191,7 @@ def test_100_revolutions_nodal_ggl():
 
 RSS = """
 import json, resource, sys
-import cases.slider_crank as sc
+import flexdae.cases.slider_crank as sc
 revs, n, coords = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 res = sc.run(coords=coords, t_end=revs * 0.025, dt_out=revs * 0.025 / (n - 1))
 print(json.dumps({"T": len(res.t), "steps": res.stats["steps"],

@@ -44,7 +44,7 @@ import pytest
 import scipy.sparse.linalg as sla
 from scipy.optimize import brentq
 
-from cases.slider_crank import PARAMETERS, ROD_DIAMETER, ROD_LENGTH, ROD_MASS
+from flexdae.cases.slider_crank import PARAMETERS, ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.fem.beam import Beam, Material, Section
 from flexdae.fem.coupling import CoupledModel, Coupling
 from flexdae.fem.plane import PlaneElastic

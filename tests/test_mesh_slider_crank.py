@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.post.export import beams_from_model, snapshot
 
 H = np.sqrt(12 * (np.pi * sc.ROD_DIAMETER**4 / 64) / (np.pi * sc.ROD_DIAMETER**2 / 4))

@@ -23,7 +23,7 @@ Bounds, as measured on 2026-12-14 (values in brackets) with margin:
 import numpy as np
 import pytest
 
-from cases import slider_crank_study as study
+from flexdae.cases import slider_crank_study as study
 
 QUICK = {"t_end": 0.025, "dt_out": 2e-5}
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.errors import FlexdaeError, ResultsFileError
 from flexdae.post.results import SCHEMA_VERSION, SUPPORTED_SCHEMA_VERSIONS
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.solve import ida
 
 G = 9.81

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
 from flexdae.solve.ida import sparsity_pattern
 

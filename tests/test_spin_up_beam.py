@@ -50,7 +50,7 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from cases import spin_up_beam as sb
+from flexdae.cases import spin_up_beam as sb
 
 L = sb.LENGTH
 

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
+from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.errors import InputError
 from flexdae.fem.beam import Beam, Material, Section, parse_dof
 from flexdae.mbs.bodies import FlexibleBody

@@ -16,8 +16,8 @@ elements: linear 0.095615 mm, stiffened 0.095187 mm.
 import numpy as np
 import pytest
 
-from cases import slider_crank as sc
-from cases import stiffening_study as st
+from flexdae.cases import slider_crank as sc
+from flexdae.cases import stiffening_study as st
 
 QUARTER = 0.25  # revolutions
 

@@ -24,7 +24,7 @@ from flexdae.cli import main as cli_main
 from flexdae.studies.stress import CLEAN, STATUSES, Point, points_for, reproduction, run_points
 from tests.fake_cases import MISBEHAVING_CASE
 
-HAVE_SPIN = importlib.util.find_spec("cases.spin_up_beam") is not None
+HAVE_SPIN = importlib.util.find_spec("flexdae.cases.spin_up_beam") is not None
 
 
 @pytest.fixture(scope="module")

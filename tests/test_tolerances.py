@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.dae.initial import consistent_state
 from flexdae.dae.system import System
 from flexdae.solve import ida

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import cases.slider_crank as sc
 import flexdae as fd
+import flexdae.cases.slider_crank as sc
 from flexdae.post.export import beams_from_model, export_vtu
-from viz import checks
+from flexdae.viz import checks
 
 L_CRANK = sc.CRANK_LENGTH
 GEOMETRY = {
@@ -96,7 +96,7 @@ def _coloured(img):
 def test_animation_frames(rendering, run, tmp_path):
     import imageio.v2 as imageio
 
-    from viz.animate import animate
+    from flexdae.viz.animate import animate
 
     res, beams = run
     out = animate(
@@ -115,7 +115,7 @@ def test_animation_frames(rendering, run, tmp_path):
 def test_gif_from_pvd_folder(rendering, run, tmp_path):
     import imageio.v3 as iio
 
-    from viz.animate import animate
+    from flexdae.viz.animate import animate
 
     pytest.importorskip("meshio")
     res, beams = run
@@ -126,7 +126,7 @@ def test_gif_from_pvd_folder(rendering, run, tmp_path):
 
 
 def test_screenshot_framing_and_colour_bar(rendering, run):
-    from viz.animate import render_frame
+    from flexdae.viz.animate import render_frame
 
     res, beams = run
     bar_left = int(0.86 * W)
@@ -150,7 +150,7 @@ def test_screenshot_framing_and_colour_bar(rendering, run):
 
 
 def test_side_by_side_shares_the_framing(rendering, run, tmp_path):
-    from viz.animate import render_frame
+    from flexdae.viz.animate import render_frame
 
     res, beams = run
     img = render_frame(
@@ -172,7 +172,7 @@ def test_side_by_side_shares_the_framing(rendering, run, tmp_path):
 
 
 def test_default_magnification_fraction(run):
-    from viz.animate import default_magnify, load_series
+    from flexdae.viz.animate import default_magnify, load_series
 
     res, beams = run
     ser = load_series(res, beams=beams, geometry=GEOMETRY)
@@ -189,7 +189,7 @@ def test_default_magnification_fraction(run):
 
 
 def test_missing_field_is_explained(rendering, run):
-    from viz.animate import render_frame
+    from flexdae.viz.animate import render_frame
 
     res, _ = run
     with pytest.raises(fd.InputError, match="need the beams"):
@@ -202,7 +202,7 @@ def test_plot_probes_from_csv(run, tmp_path):
     import imageio.v3 as iio
 
     from flexdae.cli import main
-    from viz.plot import plot_probes, read_probes_csv
+    from flexdae.viz.plot import plot_probes, read_probes_csv
 
     res, _ = run
     probes = sc.probes(res)
@@ -245,9 +245,9 @@ def test_drive_angle_label_follows_the_crank():
     For the paper's case driven at 2400 rpm from angle 0, it must equal
     (omega t) mod 360 degrees (closed form of the driver).
     """
-    from cases import slider_crank as sc
+    from flexdae.cases import slider_crank as sc
     from flexdae.post.export import case_drawing
-    from viz.animate import _draw, _drive_angle, load_series
+    from flexdae.viz.animate import _draw, _drive_angle, load_series
 
     res = sc.run(t_end=0.004, dt_out=1e-4)
     beams, geometry = case_drawing(sc, {})
@@ -266,7 +266,7 @@ def test_a_mesh_body_is_drawn_as_its_deformed_cells(rendering, tmp_path):
     cells coloured by von Mises stress (a gradient of many colours, not one:
     measured 93 colour classes), and magnifying the deformation 20 times spreads
     the bent rod over more rows."""
-    from viz.animate import render_frame
+    from flexdae.viz.animate import render_frame
 
     path = tmp_path / "strip.vtu"
     fd.write_mesh(fd.strip_mesh(sc.ROD_LENGTH, 5.4994e-3, 16, 2, order=2), path)
@@ -300,7 +300,7 @@ def test_frame_text_stays_inside_and_apart(rendering, run, size, views):
     (docs/animation_frame.png had the bar's title over its top tick label); the
     bar's tick labels (dark pixels above the bar's frame) keep 2 pixels clear of
     the title's box."""
-    from viz.animate import _Scene, load_series
+    from flexdae.viz.animate import _Scene, load_series
 
     res, beams = run
     ser = load_series(res, beams=beams, geometry=GEOMETRY)

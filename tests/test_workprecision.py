@@ -23,7 +23,7 @@ import time
 import numpy as np
 import pytest
 
-from cases import slider_crank as sc
+from flexdae.cases import slider_crank as sc
 from flexdae.cli.common import load_case
 from flexdae.cli.workprecision import add_workprecision_command
 from flexdae.errors import FlexdaeError, InputError, SolverError

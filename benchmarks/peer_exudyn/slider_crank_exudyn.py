@@ -110,7 +110,7 @@ DATA = (
     "ROD_DIAMETER",  # m
     "ROD_MASS",  # kg
     "GRAVITY",  # m/s^2, for the load only
-    "_E_ROD",  # Pa, Young's modulus of the rod
+    "YOUNGS_MODULUS",  # Pa, Young's modulus of the rod
 )
 
 
@@ -132,7 +132,7 @@ def case_constants(path: Path = CASE, names=DATA) -> dict:
 _C = case_constants()
 CRANK_LENGTH, CRANK_MASS, CRANK_INERTIA = _C["CRANK_LENGTH"], _C["CRANK_MASS"], _C["CRANK_INERTIA"]
 SLIDER_MASS, ROD_LENGTH, ROD_DIAMETER = _C["SLIDER_MASS"], _C["ROD_LENGTH"], _C["ROD_DIAMETER"]
-ROD_MASS, GRAVITY, YOUNGS_MODULUS = _C["ROD_MASS"], _C["GRAVITY"], _C["_E_ROD"]
+ROD_MASS, GRAVITY, YOUNGS_MODULUS = _C["ROD_MASS"], _C["GRAVITY"], _C["YOUNGS_MODULUS"]
 RPM = 2400.0  # the benchmark's speed and span (the case's defaults)
 T_END = 0.1  # s, 4 revolutions
 

@@ -8,7 +8,7 @@ default scene); scenes with the same parts are compiled once.
 
 Example::
 
-    flexdae compile                  # every case in cases/
+    flexdae compile                  # every installed case (flexdae.cases)
     flexdae compile slider-crank --set beam_theory=exact --set coords=Nodal
 """
 
@@ -23,10 +23,11 @@ __all__ = ["add_compile_command", "compile_cases", "installed_cases"]
 
 
 def installed_cases() -> list[str]:
-    """The case modules of ``<repo>/cases`` (those that define ``build``)."""
-    from flexdae.studies.loader import repo_folder
+    """The modules of the installed example cases, ``flexdae.cases`` (those without
+    ``build``, e.g. a case's sweeps, are skipped by ``compile_cases``)."""
+    from flexdae.studies import loader
 
-    return sorted(p.stem for p in repo_folder("cases").glob("*.py") if not p.stem.startswith("_"))
+    return loader.installed_cases()
 
 
 def compile_cases(cases=None, sets=None, report=print) -> list[dict]:
@@ -89,6 +90,6 @@ def add_compile_command(sub) -> None:
         help="compile the equations of the installed cases ahead of time",
         description=__doc__.split("\n\n")[1],
     )
-    p.add_argument("case", nargs="*", help="case names or files (default: every case in cases/)")
+    p.add_argument("case", nargs="*", help="case names or files (default: every installed case)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     p.set_defaults(func=cmd_compile)

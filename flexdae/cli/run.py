@@ -293,7 +293,9 @@ def _resumed(args, module) -> tuple[Path, dict, dict]:
             f"--resume {args.resume!r}: no readable run record {str(record)!r} ({exc}); give "
             "the --out folder of an earlier flexdae run"
         ) from None
-    if info.get("case") != module.__name__:
+    # by the module's own name: a run of cases/slider_crank.py recorded before the cases
+    # were installed as flexdae.cases says "slider_crank" or "cases.slider_crank"
+    if str(info.get("case")).rpartition(".")[2] != module.__name__.rpartition(".")[2]:
         raise InputError(
             f"--resume {args.resume!r}: that run is of case {info.get('case')!r}, not "
             f"{module.__name__!r}"

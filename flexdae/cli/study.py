@@ -1,9 +1,8 @@
 """``flexdae modes`` and ``flexdae study slider-crank``: the paper's study.
 
-The study is a case of the repository (``cases/slider_crank_study.py``),
-not part of the installed library: it is loaded by path from the source
-checkout next to the flexdae package (``flexdae.studies.loader``), and a
-missing ``cases/`` folder is an error that names it.
+The study is a module of the example cases (``cases/slider_crank_study.py``,
+installed as ``flexdae.cases.slider_crank_study``), imported when the
+command runs.
 
 Examples::
 
@@ -13,18 +12,18 @@ Examples::
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 from flexdae.errors import InputError
-from flexdae.studies.loader import repo_module
 
 __all__ = ["add_study_commands", "cmd_modes", "cmd_study"]
 
-STUDIES = {"slider-crank": "cases.slider_crank_study"}
+STUDIES = {"slider-crank": "flexdae.cases.slider_crank_study"}
 
 
 def cmd_modes(args):
-    study = repo_module(STUDIES["slider-crank"])
+    study = importlib.import_module(STUDIES["slider-crank"])
     study.print_modes(Path(args.out) if args.out else None, elements=args.elements)
 
 
@@ -32,7 +31,7 @@ def cmd_study(args):
     name = args.name.replace("_", "-")
     if name not in STUDIES:
         raise InputError(f"study {args.name!r}: the available study is 'slider-crank'")
-    study = repo_module(STUDIES[name])
+    study = importlib.import_module(STUDIES[name])
     study.run_study(Path(args.out), quick=args.quick, echo=print)
 
 

@@ -1,10 +1,9 @@
 """``flexdae animate`` and ``flexdae plot``: the command-line side of ``viz``.
 
 ``flexdae.cli.main.build_parser`` calls ``add_export_commands(subparsers)``.
-``viz/`` is the repository's renderer, not an installed package: it is
-loaded by path from the source checkout (``flexdae.studies.loader``) when a
-command runs. Nothing here imports pyvista, meshio or matplotlib until then,
-so ``flexdae run`` pays for none of them.
+The renderer is the repository's ``viz/``, installed as ``flexdae.viz`` and
+imported when a command runs. Nothing here imports pyvista, meshio or
+matplotlib until then, so ``flexdae run`` pays for none of them.
 
 Examples::
 
@@ -18,12 +17,12 @@ Examples::
 
 from __future__ import annotations
 
+import importlib
 import json
 from pathlib import Path
 
 from flexdae.cli.common import load_case, parse_sets
 from flexdae.errors import InputError
-from flexdae.studies.loader import repo_module
 
 __all__ = ["add_export_commands", "cmd_animate", "cmd_plot"]
 
@@ -61,7 +60,7 @@ def _default_out(source) -> Path:
 
 
 def cmd_animate(args):
-    viz_animate = repo_module("viz.animate")
+    viz_animate = importlib.import_module("flexdae.viz.animate")
     animate, render_frame = viz_animate.animate, viz_animate.render_frame
     beams, geometry = _case_drawing(args, args.source)
     out = Path(args.out) if args.out else _default_out(args.source)
@@ -92,7 +91,7 @@ def cmd_animate(args):
 def cmd_plot(args):
     from flexdae.studies.io import read_probes_csv
 
-    plot_probes = repo_module("viz.plot").plot_probes
+    plot_probes = importlib.import_module("flexdae.viz.plot").plot_probes
 
     paths = [Path(p) for p in args.csv]
     labels = args.labels or [p.parent.name or p.stem for p in paths]

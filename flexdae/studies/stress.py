@@ -56,7 +56,7 @@ from flexdae.solve.interrupts import SignalExit
 from flexdae.studies import runner
 from flexdae.studies.io import csv_value as _csv
 from flexdae.studies.journal import Journal, SweepInterrupted, point_key
-from flexdae.studies.loader import load_case
+from flexdae.studies.loader import case_table, load_case
 
 __all__ = [
     "BOUND",
@@ -105,7 +105,7 @@ def _case_module(case: str):
 
 
 def sweeps_of(case: str) -> dict:
-    """The stress sweeps the case module declares (its ``STRESS_SWEEPS``).
+    """The stress sweeps of the case (its or its companion's ``STRESS_SWEEPS``).
 
     ``STRESS_SWEEPS = {"size": L, "base": {...}, "full": {sweep: [(label,
     overrides), ...]}, "quick": {...}}``: ``size`` [m] is the body length
@@ -114,11 +114,12 @@ def sweeps_of(case: str) -> dict:
     every formulation).
     """
     module = _case_module(case)
-    spec = getattr(module, "STRESS_SWEEPS", None)
+    spec = case_table(module, "STRESS_SWEEPS")
     if spec is None:
         raise InputError(
-            f"stress: no sweeps for case {case!r}: {getattr(module, '__file__', module)} "
-            "declares no STRESS_SWEEPS (cases/slider_crank.py and cases/spin_up_beam.py do)"
+            f"stress: no sweeps for case {case!r}: neither {getattr(module, '__file__', module)} "
+            "nor its companion <case>_sweeps.py declares STRESS_SWEEPS "
+            "(cases/slider_crank_sweeps.py and cases/spin_up_beam_sweeps.py do)"
         )
     return spec
 
@@ -659,10 +660,15 @@ def signal_name(signum: int) -> str:
 def reproduction(rec: dict) -> str:
     """The ``flexdae run`` command line of a point."""
     try:
-        module = _case_module(rec["case"]).__name__  # e.g. cases.slider_crank
+        module = _case_module(rec["case"])
     except InputError:
-        module = rec["case"]
-    path = module.replace(".", "/") + ".py"
+        module = None
+    if module is None:
+        path = rec["case"]
+    elif module.__name__.startswith("flexdae.cases."):  # an installed case, by name
+        path = module.__name__.rpartition(".")[2].replace("_", "-")
+    else:
+        path = getattr(module, "__file__", None) or module.__name__
     sets = " ".join(f"--set {k}={_fmt_param(v)}" for k, v in sorted(rec["params"].items()))
     return f"flexdae run {path} {sets}"
 

@@ -55,7 +55,7 @@ from flexdae.studies.compare import ERROR_KEYS, errors, lowpass, lowpass_edge
 from flexdae.studies.grid import RTOLS, TOL_KEY, config_label, expand_grid
 from flexdae.studies.io import csv_value, read_probes_csv
 from flexdae.studies.journal import Journal, SweepInterrupted, arrays, point_key
-from flexdae.studies.loader import import_case
+from flexdae.studies.loader import case_table, import_case
 
 __all__ = [
     "REFERENCE_RTOLS",
@@ -92,7 +92,8 @@ _STAT_KEYS = ("steps", "residual_calls", "jacobian_calls")
 def case_defaults(module, *, quick: bool = False) -> dict:
     """Base parameters, grid, reference overrides and note for a case module.
 
-    The case declares them in a module-level ``WORKPRECISION`` dict:
+    The case declares them in a ``WORKPRECISION`` dict, in its companion module
+    ``<case>_sweeps.py`` or in itself (``flexdae.studies.loader.case_table``):
 
     - ``base``, ``quick_base``: parameters of every run (the grid overrides them);
     - ``grid``, ``quick_grid``: the axes (Cartesian product) or a list of points;
@@ -103,7 +104,7 @@ def case_defaults(module, *, quick: bool = False) -> dict:
     A case without one gets a generic grid: ``formulation`` (if the case has
     one) x ``rtol``, with the reference at the same discretisation.
     """
-    spec = getattr(module, "WORKPRECISION", None)
+    spec = case_table(module, "WORKPRECISION")
     params = module.PARAMETERS
     if spec is None:
         grid = {}
