@@ -82,7 +82,7 @@ def one_run(s: int) -> tuple[dict[str, float], int, int, float, str]:
     t0 = time.perf_counter()
     model.stiffness(), model.mass_matrix()
     t["TtKT+TtMT"] = time.perf_counter() - t0
-    node = mesh.nearest_node((L / 4, 0.0)) + 1  # 1-based: the DOF "{node}y"
+    node = mesh.node_number((L / 4, 0.0))  # its number 1..n: the DOF "{node}y"
     t0 = time.perf_counter()
     ms = mode_set(model, f"1N1C({node}y)", reference=REFERENCE)
     t["1N1C"] = time.perf_counter() - t0

@@ -3,6 +3,14 @@
 Pipeline: fe (beam elements; plane meshes and their couplings) -> modes
 (reduced bases, invariants) -> bodies -> constraints, forces -> model (state
 layout) -> dae (residual, Jacobian) -> solve (IDA) -> results.
+
+Node numbering: a node named by one number is numbered 1..n, everywhere: a
+joint or a force at ``("rod", 5)``, the DOF names ``"5y"``, ``Results.deformation(
+"rod", node=5)`` and ``node_positions``, ``PlaneMesh.node_number(point)``, the
+errors. Arrays over nodes are in node order, numpy-indexed from 0: node k is
+``Results.deformation("rod")[:, k - 1]`` and ``mesh.points[k - 1]``; a mesh's
+node sets (``node_set``, ``nodes_in_box``, ``nearest_node``, what ``Coupling``
+takes) are such 0-based index arrays.
 """
 
 import functools

@@ -13,7 +13,10 @@ export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} OMP_NUM_THREADS=${OMP_NUM
 start=$SECONDS
 python3 -m venv "$work/venv"
 pip() { "$work/venv/bin/python" -m pip -q "$@" >>"$work/pip.log" 2>&1 || { cat "$work/pip.log"; exit 1; }; }
-pip wheel --no-deps -w "$work/dist" "$repo"
+# from a copy of the files git knows (no stale build/ of an earlier build in the wheel)
+mkdir "$work/src"
+git -C "$repo" ls-files -z -c -o --exclude-standard | (cd "$repo" && xargs -0 cp --parents -t "$work/src")
+pip wheel --no-deps -w "$work/dist" "$work/src"
 wheel=$(ls "$work"/dist/flexdae-*.whl)
 pip install "$wheel[all]"
 echo "wheel check: built and installed $(basename "$wheel") in $((SECONDS - start)) s"

@@ -356,7 +356,8 @@ def test_node_set_errors_and_selectors():
     np.testing.assert_allclose(m.points[top, 1], 0.25)
     assert top.size == 5
     np.testing.assert_array_equal(m.nodes_in_box([-1, -1], [0.0, 1.0]), m.node_set("left"))
-    assert m.nearest_node([1.02, 0.01]) == int(m.node_set("mid")[1])
+    assert m.nearest_node([1.02, 0.01]).tolist() == [int(m.node_set("mid")[1])]
+    assert m.node_number([1.02, 0.01]) == int(m.node_set("mid")[1]) + 1
     m2 = m.with_node_set("top", top)
     assert "top" in m2.node_sets and "top" not in m.node_sets  # a new mesh; m unchanged
     with pytest.raises(ValueError):

@@ -528,6 +528,12 @@ class CoupledModel:
             node = int(where)
         else:
             node = -1
+        if isinstance(where, np.ndarray | list | tuple):
+            raise ModeSetError(
+                f"{self._where}: point {where!r} is a node set (0-based indices into the "
+                "mesh's points, e.g. from nearest_node), not a point: name a node by its "
+                "number 1..n (mesh.node_number(point)) or tie the set to a Coupling"
+            )
         if not 1 <= node <= self.n_nodes:
             raise ModeSetError(
                 f"{self._where}: point {where!r} is neither a coupling "

@@ -467,10 +467,20 @@ class PlaneMesh:
             )
         return nodes
 
-    def nearest_node(self, point) -> int:
-        """0-based index of the node nearest to ``point`` (x, y) [m]."""
+    def nearest_node(self, point) -> np.ndarray:
+        """The node nearest to ``point`` (x, y) [m] as a node set of one.
+
+        A 0-based index array, shape (1,), like the other selectors: a
+        ``Coupling(name, mesh.nearest_node(p))``. Its node number (1..n, what
+        joints and DOF names take) is ``node_number(point)``.
+        """
         p = check_vector("nearest_node", "point", point)
-        return int(np.argmin(np.linalg.norm(self.points - p, axis=1)))
+        return np.array([np.argmin(np.linalg.norm(self.points - p, axis=1))], dtype=np.int64)
+
+    def node_number(self, point) -> int:
+        """The number, 1..n, of the node nearest to ``point`` (x, y) [m]: a joint or a
+        force attaches there as ``(body, number)``, its DOFs are ``f"{number}x"``."""
+        return int(self.nearest_node(point)[0]) + 1
 
     # -- scikit-fem ----------------------------------------------------------
     def to_skfem(self):

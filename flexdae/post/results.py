@@ -392,19 +392,49 @@ class Results:
             bodies[name] = replace(bodies[name], beam_theory=theory)
         return replace(self, bodies=bodies)
 
-    def deformation(self, body: str) -> np.ndarray:
-        """Node translations in the body frame, shape (T, n_nodes, 2) [m]."""
-        return self._body(body).translations(self.nodal_displacements(body))
+    def deformation(self, body: str, node: int | None = None) -> np.ndarray:
+        """Node translations in the body frame [m].
 
-    def node_positions(self, body: str) -> np.ndarray:
-        """Global node positions, shape (T, n_nodes, 2) [m]."""
+        Parameters
+        ----------
+        body : str
+            A flexible body.
+        node : int, optional
+            A node number, 1..n, as in the joints' ``(body, node)`` and the DOF
+            names (``"3y"``): node 1 is the beam's first node, a mesh body's node
+            k the mesh's ``points[k - 1]``.
+
+        Returns
+        -------
+        ndarray, shape (T, n_nodes, 2), or (T, 2) with ``node``
+            Without ``node`` the node axis is in node order, so node k is
+            ``[:, k - 1]`` (numpy counts from 0); ``deformation(body, node=k)``
+            says it by number.
+        """
+        u = self._body(body).translations(self.nodal_displacements(body))
+        return u if node is None else u[:, self._node_index(body, node)]
+
+    def node_positions(self, body: str, node: int | None = None) -> np.ndarray:
+        """Global node positions [m], shape (T, n_nodes, 2), or (T, 2) for the node
+        numbered ``node`` (1..n; see ``deformation``)."""
         b = self._body(body)
         c = self.coordinates(body)
         s = self.deformation(body) + b.reference_positions[None]
         ct, st = np.cos(c["theta"])[:, None], np.sin(c["theta"])[:, None]
         X = c["x"][:, None] + ct * s[..., 0] - st * s[..., 1]
         Y = c["y"][:, None] + st * s[..., 0] + ct * s[..., 1]
-        return np.stack([X, Y], axis=-1)
+        xy = np.stack([X, Y], axis=-1)
+        return xy if node is None else xy[:, self._node_index(body, node)]
+
+    def _node_index(self, body: str, node) -> int:
+        """The position on the node axis of node number ``node`` (1..n)."""
+        n = self._body(body).x0.size
+        if isinstance(node, bool) or not isinstance(node, int | np.integer) or not 1 <= node <= n:
+            raise ModelError(
+                f"body {body!r}: node {node!r} does not exist; nodes are numbered 1..{n} "
+                "(as in the joints' (body, node) and the DOF names)"
+            )
+        return int(node) - 1
 
     def reaction(self, joint: str, on: str | None = None, frame: str = "global") -> np.ndarray:
         """Force ON body ``on`` BY joint ``joint``, shape (T, 2) [N].
