@@ -247,7 +247,8 @@ def test_drive_angle_label_follows_the_crank():
     """
     from flexdae.cases import slider_crank as sc
     from flexdae.post.export import case_drawing
-    from flexdae.viz.animate import _draw, _drive_angle, load_series
+    from flexdae.viz.frames import load_series
+    from flexdae.viz.scene import _draw, _drive_angle
 
     res = sc.run(t_end=0.004, dt_out=1e-4)
     beams, geometry = case_drawing(sc, {})
@@ -300,7 +301,8 @@ def test_frame_text_stays_inside_and_apart(rendering, run, size, views):
     (docs/animation_frame.png had the bar's title over its top tick label); the
     bar's tick labels (dark pixels above the bar's frame) keep 2 pixels clear of
     the title's box."""
-    from flexdae.viz.animate import _Scene, load_series
+    from flexdae.viz.frames import load_series
+    from flexdae.viz.scene import _Scene
 
     res, beams = run
     ser = load_series(res, beams=beams, geometry=GEOMETRY)
