@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
+from tests.models import slider_crank
 
 
 # (Sets with an unnormalised residual attachment mode, e.g. 2N1A, have a mass
@@ -19,7 +19,7 @@ from flexdae.dae.system import System
 # cond * eps, which says nothing about the batching.)
 @pytest.mark.parametrize("coords", ["1N1C", "Nodal", "4N"])
 def test_outputs_many_matches_single_state(coords):
-    model = sc.build(coords=coords).add(fd.Gravity())  # gravity exercises potential energy
+    model = slider_crank(coords=coords).add(fd.Gravity())  # gravity exercises potential energy
     s = System(model)
     rng = np.random.default_rng(1)
     T = 6

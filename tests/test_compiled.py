@@ -16,11 +16,11 @@ import logging
 import numpy as np
 import pytest
 
-from flexdae.cases import four_bar, slider_crank
 from flexdae.dae import compiled
 from flexdae.dae import equations as plain
 from flexdae.dae.equations import absent
 from flexdae.dae.system import System
+from tests.models import slider_crank, sprung_pendulum
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
 
@@ -38,11 +38,11 @@ def _namespace(have) -> set:
     }
 
 
-def test_parts_of_the_cases():
+def test_parts_of_the_models():
     """The parts read off the packed arrays are the ones the models were built with."""
-    rigid = System(four_bar.build()).arrays.I
-    modal = System(slider_crank.build(coords="1N1C")).arrays.I
-    exact = System(slider_crank.build(coords="Nodal", beam_theory="exact")).arrays.I
+    rigid = System(sprung_pendulum()).arrays.I
+    modal = System(slider_crank(coords="1N1C")).arrays.I
+    exact = System(slider_crank(coords="Nodal", beam_theory="exact")).arrays.I
     assert compiled.parts(rigid) == {"springs"}
     assert compiled.parts(modal) == frozenset()
     # lumped mass: the nodal rotations are coordinates without inertia
@@ -52,8 +52,8 @@ def test_parts_of_the_cases():
 def test_a_rigid_scene_compiles_no_beam_kernel():
     """The four-bar (rigid links, a spring): no beam element's source in any of its
     modules, and its entry points run on stand-ins of the beam energies."""
-    have = compiled.parts(System(four_bar.build()).arrays.I)
-    System(four_bar.build()).equations("numba")
+    have = compiled.parts(System(sprung_pendulum()).arrays.I)
+    System(sprung_pendulum()).equations("numba")
     names = _module_names(have)
     for group in compiled.GROUPS:
         text = compiled.cache_dir().joinpath(names[group] + ".py").read_text()
@@ -64,8 +64,8 @@ def test_a_rigid_scene_compiles_no_beam_kernel():
 
 
 def test_a_linear_modal_scene_compiles_no_exact_element():
-    have = compiled.parts(System(slider_crank.build(coords="1N1C")).arrays.I)
-    System(slider_crank.build(coords="1N1C")).equations("numba")
+    have = compiled.parts(System(slider_crank(coords="1N1C")).arrays.I)
+    System(slider_crank(coords="1N1C")).equations("numba")
     defined = _namespace(have)
     assert not defined & set(BEAM_KERNELS)
     assert "massless_rows" in defined  # its stand-in
@@ -123,7 +123,7 @@ def test_first_compile_says_what_it_does(monkeypatch, caplog):
     monkeypatch.setattr(compiled, "_scenes", {})
     monkeypatch.setattr(compiled, "_cached", lambda path, functions: False)
     monkeypatch.setenv("FLEXDAE_COMPILE_JOBS", "1")
-    system = System(four_bar.build())
+    system = System(sprung_pendulum())
     with caplog.at_level(logging.INFO, logger="flexdae.dae.compiled"):
         mod = system.equations("numba")
     lines = [r.getMessage() for r in caplog.records]

@@ -24,9 +24,9 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank
 from flexdae.dae import compiled
 from flexdae.dae.system import System
+from tests.models import slider_crank, slider_crank_probes
 from tests.oracle import ReferenceSystem
 from tests.test_jacobian import SOFT_E, forces_model, random_state
 
@@ -51,15 +51,15 @@ def models():
         fd.Gravity(),
     )
     return {
-        "1N1C": slider_crank.build(coords="1N1C"),
-        "Nodal": slider_crank.build(coords="Nodal", elements=8),
-        "3N1A consistent": slider_crank.build(coords="3N1A", mass="consistent"),
+        "1N1C": slider_crank(coords="1N1C"),
+        "Nodal": slider_crank(coords="Nodal", elements=8),
+        "3N1A consistent": slider_crank(coords="3N1A", mass="consistent"),
         "forces": forces_model(),
         "nodal_loads": nodal_loads,
         "rigid": rigid,
         # an axial constraint mode (5x) and foreshortening shapes: the stiffening
         # tangent is ~2 % of the largest Jacobian entry at the random states
-        "1N1C(5x)1F stiffening": slider_crank.build(coords="1N1C(5x)1F", geometric_stiffening=True),
+        "1N1C(5x)1F stiffening": slider_crank(coords="1N1C(5x)1F", beam_theory="von-karman"),
     }
 
 
@@ -166,7 +166,7 @@ def test_whole_runs_agree_between_backends(formulation):
     backends = ["python"] + (["numba"] if compiled.AVAILABLE else [])
     for b in backends:
         r = fd.simulate(
-            slider_crank.build(coords="1N1C"),
+            slider_crank(coords="1N1C"),
             0.0125,
             dt_out=1e-4,
             formulation=formulation,
@@ -175,7 +175,7 @@ def test_whole_runs_agree_between_backends(formulation):
             backend=b,
         )
         assert r.stats["backend"] == b
-        runs[b] = slider_crank.probes(r)
+        runs[b] = slider_crank_probes(r)
     ref = runs["python"]
     # rtol 1e-8: the runs differ by their step sequences only. Measured: GGL
     # ~1e-8 of the peak, index 3 1.5e-5 (its velocities are outside IDA's

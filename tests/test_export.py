@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-import flexdae.cases.slider_crank as sc
 from flexdae.post.export import (
     beams_from_model,
     element_forces,
@@ -25,9 +24,10 @@ from flexdae.post.export import (
     iter_snapshots,
     snapshot,
 )
+from tests import models
 
 ROOT = Path(__file__).resolve().parents[1]
-L_CRANK = sc.CRANK_LENGTH
+L_CRANK = models.CRANK_LENGTH
 GEOMETRY = {
     "crank": [(-L_CRANK / 2, 0.0), (L_CRANK / 2, 0.0)],
     "slider": [(-0.02, -0.01), (0.02, -0.01), (0.02, 0.01), (-0.02, 0.01), (-0.02, -0.01)],
@@ -118,9 +118,9 @@ def test_element_forces_broadcast_and_shape_error(beam):
 def runs():
     out = {}
     for coords in ("Nodal", "1N1C"):
-        res = sc.run(coords=coords, t_end=0.004, dt_out=2e-4)
+        res = models.run_slider_crank(coords=coords, t_end=0.004, dt_out=2e-4)
         assert res.success
-        out[coords] = (res, beams_from_model(sc.build(coords=coords)))
+        out[coords] = (res, beams_from_model(models.slider_crank(coords=coords)))
     return out
 
 
@@ -231,9 +231,9 @@ def exact_run():
     """The slider-crank with an exact (co-rotational) rod, lumped Nodal on 4 elements:
     its nodal rotations are coordinates without inertia, solved as algebraic."""
     params = {"coords": "Nodal", "beam_theory": "exact", "elements": 4}
-    res = sc.run(t_end=0.004, dt_out=2e-4, **params)
+    res = models.run_slider_crank(t_end=0.004, dt_out=2e-4, **params)
     assert res.success
-    return res, beams_from_model(sc.build(**params))
+    return res, beams_from_model(models.model_of(params))
 
 
 def test_exact_rod_moment_release_in_its_own_theory(exact_run, tmp_path):
@@ -295,9 +295,10 @@ def test_core_and_simulation_do_not_import_meshio_or_pyvista():
     code = textwrap.dedent(
         """
         import sys
-        import flexdae, flexdae.post.export, flexdae.cli, flexdae.cases.slider_crank as sc
+        import flexdae, flexdae.post.export, flexdae.cli
+        from tests import models
         flexdae.cli.build_parser()
-        res = sc.run(coords="1N1C", t_end=5e-4, dt_out=1e-4)
+        res = models.run_slider_crank(coords="1N1C", t_end=5e-4, dt_out=1e-4)
         assert res.success
         import flexdae.viz
         heavy = [m for m in ("meshio", "pyvista", "vtk", "vtkmodules", "imageio")

@@ -14,12 +14,12 @@ import pytest
 import scipy.linalg as sla
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
+from tests import models
 
 OMEGA = 2400 * 2 * np.pi / 60  # crank speed [rad/s]
 REV = 2 * np.pi / OMEGA  # 0.025 s
-R, L, MR = sc.CRANK_LENGTH, sc.ROD_LENGTH, sc.ROD_MASS
+R, L, MR = models.CRANK_LENGTH, models.ROD_LENGTH, models.ROD_MASS
 
 
 def rigid_slider_crank() -> fd.Model:
@@ -33,8 +33,8 @@ def rigid_slider_crank() -> fd.Model:
     return fd.Model("rigid_slider_crank").add(
         fd.RigidBody(
             "crank",
-            sc.CRANK_MASS,
-            sc.CRANK_INERTIA,
+            models.CRANK_MASS,
+            models.CRANK_INERTIA,
             points={"O": (-R / 2, 0), "A": (R / 2, 0)},
             position=(R / 2, 0),
         ),
@@ -45,13 +45,13 @@ def rigid_slider_crank() -> fd.Model:
             points={"A": (-L / 2, 0), "B": (L / 2, 0), "node2": (-L / 4, 0)},
             position=(R + L / 2, 0),
         ),
-        fd.RigidBody("slider", sc.SLIDER_MASS, sc.SLIDER_INERTIA, position=(R + L, 0)),
+        fd.RigidBody("slider", models.SLIDER_MASS, models.SLIDER_INERTIA, position=(R + L, 0)),
         fd.Revolute("O", ("crank", "O"), ground=(0.0, 0.0)),
         fd.Revolute("A", ("crank", "A"), ("rod", "A")),
         fd.Revolute("B", ("rod", "B"), ("slider", "cm")),
         fd.Prismatic("slide", ("slider", "cm")),
         fd.Driver("drive", "crank", fd.Motion.constant_speed(OMEGA)),
-        fd.PointForce("load", ("rod", "node2"), (0.0, -3 * MR * sc.GRAVITY)),
+        fd.PointForce("load", ("rod", "node2"), (0.0, -3 * MR * models.GRAVITY)),
     )
 
 
@@ -97,7 +97,7 @@ def test_quasi_static_start_does_not_ring(rigid_run):
     0.7e-6 ... 1.5e-6: 1,194 to 7,214 steps, and 938 to 7,747 with IDA's own
     controller); at max_order=2 (A-stable) it is 831 steps.
     """
-    stiff = sc.build(coords="1N1C", youngs_modulus=2e11 * STIFF)
+    stiff = models.slider_crank(coords="1N1C", youngs_modulus=2e11 * STIFF)
     runs = {
         init: fd.simulate(stiff, REV, rtol=1e-6, dt_out=REV / 250, initial=init)
         for init in ("quasi-static", "undeformed")
@@ -126,13 +126,13 @@ def test_stiff_modal_rod_reproduces_rigid_reactions(rigid_run):
     IDA's Newton convergence: step counts 500 to 3800 and late errors 1e-4 to
     8e-4 for rtol 0.9..1.1e-6, depending on round-off; hence rtol 1e-7 here.
     """
-    model = with_rod_damping(sc.build(coords="1N1C", youngs_modulus=2e11 * STIFF), 0.05)
+    model = with_rod_damping(models.slider_crank(coords="1N1C", youngs_modulus=2e11 * STIFF), 0.05)
     res = fd.simulate(model, REV, rtol=1e-7, dt_out=REV / 250, initial="undeformed")
     ref = rod_reaction_B(rigid_run)
     got = rod_reaction_B(res)
     amp = np.abs(ref).max(axis=0)
     # the amplitudes: slider inertia m_s r w^2 (1 + r/l) = 546 N axially
-    assert amp[0] == pytest.approx(sc.SLIDER_MASS * R * OMEGA**2 * (1 + R / L), rel=1e-3)
+    assert amp[0] == pytest.approx(models.SLIDER_MASS * R * OMEGA**2 * (1 + R / L), rel=1e-3)
     err = np.abs(got - ref) / amp
     late = res.t >= 0.005
     print(f"whole run {err.max(axis=0)}, t >= 5 ms {err[late].max(axis=0)} of the amplitudes")
@@ -153,7 +153,7 @@ def test_stiff_nodal_rod_quasi_static_start_is_rigid(rigid_run):
     """
     ref = rod_reaction_B(rigid_run)[0]
     amp = np.abs(rod_reaction_B(rigid_run)).max(axis=0)
-    model = sc.build(coords="Nodal", youngs_modulus=2e11 * STIFF)
+    model = models.slider_crank(coords="Nodal", youngs_modulus=2e11 * STIFF)
     res = fd.simulate(model, 1e-7, rtol=1e-6, t_out=[0.0, 1e-7], initial="quasi-static")
     np.testing.assert_allclose(rod_reaction_B(res)[0], ref, rtol=0, atol=1e-6 * amp.max())
     und = fd.simulate(model, 1e-7, rtol=1e-6, t_out=[0.0, 1e-7], initial="undeformed")
@@ -181,20 +181,22 @@ def test_nodal_undeformed_start_rings_axially():
     """
     T, n = 8e-4, 400
     runs = {
-        init: fd.simulate(sc.build(coords="Nodal"), T, rtol=1e-6, dt_out=T / n, initial=init)
+        init: fd.simulate(
+            models.slider_crank(coords="Nodal"), T, rtol=1e-6, dt_out=T / n, initial=init
+        )
         for init in ("quasi-static", "undeformed")
     }
     t = runs["undeformed"].t
     f_qs = rod_reaction_B(runs["quasi-static"])[:, 0]
     dev = rod_reaction_B(runs["undeformed"])[:, 0] - f_qs
     mismatch = f_qs[0]
-    assert mismatch == pytest.approx(sc.SLIDER_MASS * R * OMEGA**2 * (1 + R / L), rel=1e-3)
+    assert mismatch == pytest.approx(models.SLIDER_MASS * R * OMEGA**2 * (1 + R / L), rel=1e-3)
     assert dev[0] == pytest.approx(-mismatch, rel=1e-9)
 
     u0 = runs["quasi-static"].deformation("rod")[0, 1:, 0]  # axial, nodes 2..5 [m]
-    sec = fd.Section.circle(sc.ROD_DIAMETER)
+    sec = fd.Section.circle(models.ROD_DIAMETER)
     k = 2e11 * sec.area / (L / 4)
-    Mc = np.diag([MR / 4, MR / 4, MR / 4, MR / 8 + sc.SLIDER_MASS])
+    Mc = np.diag([MR / 4, MR / 4, MR / 4, MR / 8 + models.SLIDER_MASS])
     Kc = k * (np.diag([2.0, 2.0, 2.0, 1.0]) - np.diag([1.0] * 3, 1) - np.diag([1.0] * 3, -1))
     w2, V = sla.eigh(Kc, Mc)  # mass-normalised modes
     # the quasi-static start moves on the quasi-static motion: its (small) axial
@@ -205,8 +207,8 @@ def test_nodal_undeformed_start_rings_axially():
     w = np.sqrt(w2)
     a = V.T @ Mc @ (-u0)
     b = V.T @ Mc @ (-u0dot) / w
-    c = sc.SLIDER_MASS * V[3] * w2 * a  # slider force per mode [N], cosine part
-    s = sc.SLIDER_MASS * V[3] * w2 * b  # sine part
+    c = models.SLIDER_MASS * V[3] * w2 * a  # slider force per mode [N], cosine part
+    s = models.SLIDER_MASS * V[3] * w2 * b  # sine part
     assert c.sum() == pytest.approx(-mismatch, rel=1e-6)  # the chain sees the same mismatch
     pred = (
         c[None, :] * np.cos(w[None, :] * t[:, None]) + s[None, :] * np.sin(w[None, :] * t[:, None])
@@ -242,19 +244,19 @@ def slider_crank_with(modes: fd.ModeSet) -> fd.Model:
     return fd.Model("slider_crank").add(
         fd.RigidBody(
             "crank",
-            sc.CRANK_MASS,
-            sc.CRANK_INERTIA,
+            models.CRANK_MASS,
+            models.CRANK_INERTIA,
             points={"O": (-R / 2, 0), "A": (R / 2, 0)},
             position=(R / 2, 0),
         ),
         fd.FlexibleBody("rod", modes, position=(R, 0)),
-        fd.RigidBody("slider", sc.SLIDER_MASS, sc.SLIDER_INERTIA, position=(R + L, 0)),
+        fd.RigidBody("slider", models.SLIDER_MASS, models.SLIDER_INERTIA, position=(R + L, 0)),
         fd.Revolute("O", ("crank", "O"), ground=(0.0, 0.0)),
         fd.Revolute("A", ("crank", "A"), ("rod", 1)),
         fd.Revolute("B", ("rod", modes.beam.n_nodes), ("slider", "cm")),
         fd.Prismatic("slide", ("slider", "cm")),
         fd.Driver("drive", "crank", fd.Motion.constant_speed(OMEGA)),
-        fd.PointForce("load", ("rod", 2), (0.0, -3 * MR * sc.GRAVITY)),
+        fd.PointForce("load", ("rod", 2), (0.0, -3 * MR * models.GRAVITY)),
     )
 
 
@@ -268,7 +270,7 @@ def test_complete_modal_basis_equals_nodal():
     integration error K q_f amplifies; 8e-6 when that start had zero elastic
     velocities).
     """
-    sec = fd.Section.circle(sc.ROD_DIAMETER)
+    sec = fd.Section.circle(models.ROD_DIAMETER)
     beam = fd.Beam(L, 2, sec, fd.Material(2e11, MR / (L * sec.area)))
     T = 0.005
     runs, sets = {}, {}
@@ -368,7 +370,7 @@ def test_flexible_pendulum_conserves_energy(coords):
     1e-7 of m g L/2 (measured 4e-11 Nodal, 9e-10 2N1A), while the strain energy
     reaches ~1 % of m g L/2.
     """
-    sec = fd.Section.circle(sc.ROD_DIAMETER)
+    sec = fd.Section.circle(models.ROD_DIAMETER)
     beam = fd.Beam(L, 4, sec, fd.Material(2e8, MR / (L * sec.area)))
     model = fd.Model("flexible_pendulum").add(
         fd.FlexibleBody("rod", fd.mode_set(beam, coords)),
@@ -400,8 +402,10 @@ def test_index3_and_ggl_agree_on_flexible_slider_crank():
     Asserted: 1e-4 of the amplitudes, 1e-7 for the slider position.
     """
     out = {
-        f: sc.probes(
-            fd.simulate(sc.build(coords="1N1C"), REV, rtol=1e-8, dt_out=REV / 100, formulation=f)
+        f: models.slider_crank_probes(
+            fd.simulate(
+                models.slider_crank(coords="1N1C"), REV, rtol=1e-8, dt_out=REV / 100, formulation=f
+            )
         )
         for f in ("ggl", "index3")
     }

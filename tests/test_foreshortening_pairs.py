@@ -1,7 +1,7 @@
 """Foreshortening (F) shapes whose pair is dependent on the shapes before it
 are skipped, not refused (flexdae.modes.sets, issue 14).
 
-The beam is the paper's connecting rod (cases/slider_crank.py) on 16
+The beam is the paper's connecting rod (tests/models.py) on 16
 elements: L = 0.3048 m, solid circle d = 6.35e-3 m, E = 2.0e11 Pa, mass
 0.07562 kg, simply supported (node 1 x, y and node 17 y held).
 
@@ -24,10 +24,10 @@ import re
 import numpy as np
 import pytest
 
-from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import Beam, Material, Section
 from flexdae.modes.sets import mode_set
+from tests.models import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 
 L = ROD_LENGTH  # [m]
 SECTION = Section.circle(ROD_DIAMETER)

@@ -15,15 +15,20 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.solve import ida, ida_native
+from tests.models import slider_crank, slider_crank_probes
 
 HALF_REV = 0.0125  # half a revolution at 2400 rpm [s]
 
 
 def _run(rtol, initial, **kw):
     return fd.simulate(
-        sc.build(coords="1N1C"), HALF_REV, rtol=rtol, dt_out=HALF_REV / 125, initial=initial, **kw
+        slider_crank(coords="1N1C"),
+        HALF_REV,
+        rtol=rtol,
+        dt_out=HALF_REV / 125,
+        initial=initial,
+        **kw,
     )
 
 
@@ -49,11 +54,11 @@ def test_quasi_static_start_no_longer_sticks_at_order_one(monkeypatch):
     (the trapped run: 3.7e-5)."""
     tuned = _run(1e-8, "quasi-static")
     undeformed = _run(1e-8, "undeformed")
-    reference = sc.probes(_run(1e-11, "quasi-static"))["mid_y_local"]
+    reference = slider_crank_probes(_run(1e-11, "quasi-static"))["mid_y_local"]
     s = tuned.stats
     assert s["error_test_failures"] < 0.05 * s["accepted_steps"]
     assert s["steps"] < undeformed.stats["steps"]
-    y = sc.probes(tuned)["mid_y_local"]
+    y = slider_crank_probes(tuned)["mid_y_local"]
     assert np.abs(y - reference).max() < 1e-6 * np.abs(reference).max()
 
     # IDA's own controller, as flexdae leaves it above CONTROLLER_MAX_SIZE variables

@@ -1,6 +1,6 @@
 """Index-3 joint reactions of the paper's Nodal rod against GGL's (issue 14, item 1).
 
-The paper's slider-crank (cases/slider_crank.py), 4 lumped linear elements,
+The paper's slider-crank (tests/models.py), 4 lumped linear elements,
 coords "Nodal", rtol 1e-8, undeformed start, half a revolution (12.5 ms) at
 dt_out 1e-5 s; the probe is the force ON the rod BY the slider pin B in the
 rod frame.
@@ -46,9 +46,9 @@ import functools
 import numpy as np
 import pytest
 
-import flexdae.cases.slider_crank as sc
 from flexdae.dae.system import System
 from flexdae.studies.compare import errors
+from tests import models
 
 PARAMS = dict(
     coords="Nodal",
@@ -68,12 +68,12 @@ REACTIONS = ("reaction_x_local", "reaction_y_local")
 
 @functools.cache
 def _run(formulation: str, rtol: float = 1e-8):
-    return sc.run(formulation=formulation, rtol=rtol, **PARAMS)
+    return models.run_slider_crank(formulation=formulation, rtol=rtol, **PARAMS)
 
 
 def _discrepancy(name, res, ref, every=1):
     """errors() of the probe ``name`` of ``res`` against ``ref``, on every ``every``-th output."""
-    p, r = sc.probes(res), sc.probes(ref)
+    p, r = models.slider_crank_probes(res), models.slider_crank_probes(ref)
     s = slice(None, None, every)
     return errors(res.t[s], p[name][s], ref.t[s], r[name][s], (0.0, None), CUTOFF)
 
@@ -106,7 +106,7 @@ def test_slider_pin_reaction_is_a_function_of_the_positions_only():
     velocity dependence). And
     GGL's q with index 3's velocities gives GGL's B reaction exactly."""
     ggl, idx3 = _run("ggl"), _run("index3")
-    system = System(sc.build(**PARAMS))
+    system = System(models.model_of(PARAMS))
     B = system.layout.joint("B")
     A = system.layout.joint("A")
     t = idx3.t

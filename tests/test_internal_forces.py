@@ -1,7 +1,7 @@
 """Exported internal forces follow the body's beam theory (flexdae.post.export, issue 14).
 
 The case: a simply supported beam-column in tension. The paper's connecting
-rod (cases/slider_crank.py: L = 0.3048 m, solid circle d = 6.35e-3 m,
+rod (tests/models.py: L = 0.3048 m, solid circle d = 6.35e-3 m,
 E = 2.0e11 Pa) on the "Nodal" set with the consistent mass (its rotations are
 coordinates, so the static solve is the plain finite-element model), node 1
 pinned (x, y), node n on a roller (y); an axial pull P at node n (along body
@@ -36,9 +36,9 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH
 from flexdae.modes.stiffening import ExactBeam, VonKarman
 from flexdae.post.export import beams_from_model, element_forces
+from tests.models import ROD_DIAMETER, ROD_LENGTH, slider_crank
 
 L = ROD_LENGTH  # [m]
 SECTION = fd.Section.circle(ROD_DIAMETER)
@@ -269,10 +269,9 @@ def test_linear_body_forces_unchanged():
 def test_beams_from_model_hands_out_each_body_theory():
     """The export's beams: a Beam for a linear body, its energy for the others, so
     that VTU cell data and reports follow ``beam_theory``."""
-    import flexdae.cases.slider_crank as sc
 
     for theory, kind in (("linear", fd.Beam), ("von-karman", VonKarman), ("exact", ExactBeam)):
-        beams = beams_from_model(sc.build(coords="Nodal", elements=4, beam_theory=theory))
+        beams = beams_from_model(slider_crank(coords="Nodal", elements=4, beam_theory=theory))
         assert isinstance(beams["rod"], kind)
     with pytest.raises(fd.InputError, match="BeamEnergy"):
         element_forces("rod", np.zeros(15))

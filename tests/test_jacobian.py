@@ -25,8 +25,8 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank
 from flexdae.dae.system import System
+from tests.models import slider_crank
 
 RTOL = 1e-6
 
@@ -108,7 +108,7 @@ SOFT_E = 2.0e5  # Pa (see module docstring)
     [("1N1C", "lumped"), ("1N1C", "consistent"), ("Nodal", "lumped"), ("2N1A", "consistent")],
 )
 def test_slider_crank_jacobian(coords, mass, formulation):
-    model = slider_crank.build(coords=coords, mass=mass, youngs_modulus=SOFT_E)
+    model = slider_crank(coords=coords, mass=mass, youngs_modulus=SOFT_E)
     assert_jacobian_matches(model, formulation)
 
 
@@ -123,7 +123,7 @@ def test_exact_beam_jacobian(coords, mass, formulation):
     Nodal set with its rotations as coordinates exercises the velocity-level rows of the
     coordinates without inertia (``equations.massless_rows``, whose q-derivative is a
     central difference of element tangents: good to ~1e-10)."""
-    model = slider_crank.build(
+    model = slider_crank(
         coords=coords, mass=mass, youngs_modulus=SOFT_E, beam_theory="exact", elements=4
     )
     if coords == "Nodal":

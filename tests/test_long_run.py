@@ -27,16 +27,17 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import flexdae as fd
-import flexdae.cases.slider_crank as sc
 from flexdae.mbs.bodies import rot
 from flexdae.post.energy import energy_balance
+from tests import models
 
-L_ROD = sc.ROD_LENGTH
+L_ROD = models.ROD_LENGTH
 OMEGA = 2400 * 2 * np.pi / 60  # rad/s
 REV = 2 * np.pi / OMEGA  # 0.025 s
 
@@ -98,11 +99,13 @@ def test_slider_crank_balance_with_driver_work_and_the_load_potential():
     out = {}
     for rtol, dt in ((1e-6, 1e-5), (1e-8, 1e-5), (1e-8, 1e-4)):
         p = {"rtol": rtol, "dt_out": dt, "t_end": REV}
-        res = sc.run(**p)
-        out[rtol, dt] = (res, energy_balance(res, sc.build(**p)))
+        res = models.run_slider_crank(**p)
+        out[rtol, dt] = (res, energy_balance(res, models.model_of(p)))
     res, eb = out[1e-8, 1e-5]
     y2 = res.node_positions("rod")[:, 1, 1]  # node 2, global y
-    np.testing.assert_allclose(eb["potential"], 3 * sc.ROD_MASS * sc.GRAVITY * y2, atol=1e-12)
+    np.testing.assert_allclose(
+        eb["potential"], 3 * models.ROD_MASS * models.GRAVITY * y2, atol=1e-12
+    )
     assert list(eb["work_drivers_by_joint"]) == ["drive"]
     assert 15.0 < eb["work_drivers"].max() and np.ptp(eb["potential"]) > 0.3
     assert out[1e-6, 1e-5][1]["max_error"] < 1e-5
@@ -133,8 +136,8 @@ def _long(revs, formulation, rtol, dt_out, coords="1N1C"):
         "t_end": revs * REV,
         "dt_out": dt_out,
     }
-    res = sc.run(**p)
-    return res, energy_balance(res, sc.build(**p)), _drift_summary(res)
+    res = models.run_slider_crank(**p)
+    return res, energy_balance(res, models.model_of(p)), _drift_summary(res)
 
 
 def _check_ggl(res, eb, d, revs):
@@ -191,9 +194,9 @@ def test_100_revolutions_nodal_ggl():
 
 RSS = """
 import json, resource, sys
-import flexdae.cases.slider_crank as sc
+from tests import models
 revs, n, coords = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-res = sc.run(coords=coords, t_end=revs * 0.025, dt_out=revs * 0.025 / (n - 1))
+res = models.run_slider_crank(coords=coords, t_end=revs * 0.025, dt_out=revs * 0.025 / (n - 1))
 print(json.dumps({"T": len(res.t), "steps": res.stats["steps"],
                   "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
@@ -202,6 +205,7 @@ print(json.dumps({"T": len(res.t), "steps": res.stats["steps"],
 def _peak_rss(revs, n=501, coords="1N1C"):
     out = subprocess.run(
         [sys.executable, "-c", RSS, str(revs), str(n), coords],
+        cwd=Path(__file__).resolve().parents[1],  # the repository: tests.models
         capture_output=True,
         text=True,
         check=True,

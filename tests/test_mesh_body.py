@@ -1,6 +1,6 @@
 """The paper's rod as a mesh body: a plane-stress strip against beam theory (issue 13).
 
-The rod of ``cases/slider_crank.py`` (L = 0.3048 m, solid circle d = 6.35 mm, m =
+The paper's rod (``tests/models.py``) (L = 0.3048 m, solid circle d = 6.35 mm, m =
 7.562e-2 kg, E = 2e11 Pa) becomes the strip of the same EA, EI and mass per length:
 height h = sqrt(12 I / A) = d sqrt(3)/2 = 5.4993 mm, thickness t = A / h =
 pi d / (2 sqrt(3)) = 5.7588 mm, density m / (L h t); plane stress, nu = 0.3, biquadratic
@@ -44,15 +44,15 @@ import pytest
 import scipy.sparse.linalg as sla
 from scipy.optimize import brentq
 
-from flexdae.cases.slider_crank import PARAMETERS, ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.fem.beam import Beam, Material, Section
 from flexdae.fem.coupling import CoupledModel, Coupling
 from flexdae.fem.plane import PlaneElastic
 from flexdae.fem.strip import strip_mesh
 from flexdae.modes.sets import mode_set
+from tests.models import ROD_DIAMETER, ROD_LENGTH, ROD_MASS, YOUNGS_MODULUS
 
 L, D, MASS = ROD_LENGTH, ROD_DIAMETER, ROD_MASS
-E = PARAMETERS["youngs_modulus"].default
+E = YOUNGS_MODULUS
 NU = 0.3
 A = np.pi * D**2 / 4
 I = np.pi * D**4 / 64

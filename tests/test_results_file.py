@@ -1,6 +1,6 @@
 """results.h5: the schema version, the round trip, and the files that cannot be read.
 
-Expected values: the slider-crank of cases/slider_crank.py (rod with coords="1N",
+Expected values: the slider-crank of tests/models.py (rod with coords="1N",
 2400 rpm, crank along +X at t = 0) over 4 ms. Its slider starts at
 x = r + L (crank length r, rod length L, all three bodies on the X axis) and
 follows the rigid-link kinematics x = r cos(w t) + sqrt(L^2 - r^2 sin^2(w t)) to
@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.errors import FlexdaeError, ResultsFileError
 from flexdae.post.results import SCHEMA_VERSION, SUPPORTED_SCHEMA_VERSIONS
+from tests import models
 
 h5py = pytest.importorskip("h5py")
 
@@ -30,7 +30,7 @@ DT_OUT = 4e-4  # s
 
 @pytest.fixture(scope="module")
 def run() -> fd.Results:
-    res = sc.run(coords="1N", t_end=T_END, dt_out=DT_OUT)
+    res = models.run_slider_crank(coords="1N", t_end=T_END, dt_out=DT_OUT)
     assert res.success, res.message
     return res
 
@@ -56,8 +56,8 @@ def assert_same(back: fd.Results, res: fd.Results) -> None:
     for key in ("drift", "energy"):
         for k, x in getattr(res, key).items():
             np.testing.assert_array_equal(getattr(back, key)[k], x, err_msg=f"{key}/{k}")
-    new, old = sc.probes(back), sc.probes(res)
-    for k in sc.PROBES:
+    new, old = models.slider_crank_probes(back), models.slider_crank_probes(res)
+    for k in models.PROBES:
         np.testing.assert_array_equal(new[k], old[k], err_msg=k)
     assert back.stats == res.stats
 
@@ -67,7 +67,7 @@ def test_round_trip_of_a_slider_crank_run_gives_back_the_same_numbers(run, saved
     back = fd.Results.load(saved)
     assert_same(back, run)
     # the numbers are the physical ones (module docstring)
-    r, L = sc.CRANK_LENGTH, sc.ROD_LENGTH
+    r, L = models.CRANK_LENGTH, models.ROD_LENGTH
     w = 2400.0 * 2.0 * np.pi / 60.0  # rad/s
     x = back.coordinates("slider")["x"]
     assert x[0] == pytest.approx(r + L, abs=1e-9)

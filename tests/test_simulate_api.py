@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.solve import ida
+from tests import models
 
 G = 9.81
 
@@ -205,12 +205,12 @@ def test_divergence_stops_at_the_bound_with_status_diverged():
     root function stops IDA where the largest nodal translation reaches
     0.5 x 0.3048 m, and the results end at the next output time, the first
     past the bound (measured 8.6 ms)."""
-    model = sc.build(coords="1N1C", youngs_modulus=2e9)
+    model = models.slider_crank(coords="1N1C", youngs_modulus=2e9)
     res = fd.simulate(model, 0.03, dt_out=1e-4, throw=False)
     assert res.status is fd.Status.DIVERGED and "exceeds 0.5 x body length" in res.message
     u = res.deformation("rod")  # (T, nodes, 2)
     defl = np.abs(u).max(axis=(1, 2))
-    assert defl[-1] > 0.5 * sc.ROD_LENGTH and np.all(defl[:-1] < 0.5 * sc.ROD_LENGTH)
+    assert defl[-1] > 0.5 * models.ROD_LENGTH and np.all(defl[:-1] < 0.5 * models.ROD_LENGTH)
     assert 0.005 < res.t[-1] < 0.02
     np.testing.assert_allclose(res.t, 1e-4 * np.arange(res.t.size), rtol=0, atol=1e-15)
     with pytest.raises(fd.SolverError) as info:

@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 import flexdae as fd
-from flexdae.cases import slider_crank as sc
 from flexdae.dae.system import System
 from flexdae.solve.ida import sparsity_pattern
+from tests.models import slider_crank, slider_crank_probes
 
 
 def mid(**opts):
-    r = fd.simulate(sc.build(coords="1N1C"), 0.01, rtol=1e-6, dt_out=1e-4, **opts)
+    r = fd.simulate(slider_crank(coords="1N1C"), 0.01, rtol=1e-6, dt_out=1e-4, **opts)
     assert r.success
-    return sc.probes(r)["mid_y_local"], r.stats
+    return slider_crank_probes(r)["mid_y_local"], r.stats
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_options_agree(reference, opts):
 
 
 def test_pattern_is_sparse_and_covers_the_jacobian():
-    s = System(sc.build(coords="Nodal", elements=8))
+    s = System(slider_crank(coords="Nodal", elements=8))
     P = sparsity_pattern(s, "ggl").toarray() != 0
     assert P.mean() < 0.25
     jac = s.make_jacobian("ggl")
@@ -57,9 +57,9 @@ def test_pattern_is_sparse_and_covers_the_jacobian():
 
 def test_unknown_option_values_are_rejected():
     with pytest.raises(fd.InputError, match="jacobian"):
-        fd.simulate(sc.build(), 0.01, jacobian="numeric")
+        fd.simulate(slider_crank(), 0.01, jacobian="numeric")
     with pytest.raises(fd.InputError, match="linsolver"):
-        fd.simulate(sc.build(), 0.01, linsolver="gmres")
+        fd.simulate(slider_crank(), 0.01, linsolver="gmres")
 
 
 def test_summary_says_when_the_stiffest_mode_sets_the_step():
@@ -69,7 +69,7 @@ def test_summary_says_when_the_stiffest_mode_sets_the_step():
     (measured 2026-12-18 at rtol 1e-4 over these 8 ms: 4,584 against 5,278; with
     IDA's own step controller 4,448 against 7,377), and no note; the paper's 1N1C
     run gets none either."""
-    model = sc.build(coords="Nodal", elements=8, mass="consistent", beam_theory="exact")
+    model = slider_crank(coords="Nodal", elements=8, mass="consistent", beam_theory="exact")
     runs = {k: fd.simulate(model, 0.008, rtol=1e-4, max_order=k) for k in (5, 2)}
     w = runs[5].stats["stiffest_frequency"]
     assert w == pytest.approx(model.body("rod").modes.frequencies.max())
@@ -79,5 +79,5 @@ def test_summary_says_when_the_stiffest_mode_sets_the_step():
     assert "not rtol, set the step" in runs[5].summary()
     assert "note:" not in runs[2].summary()
     assert runs[2].stats["steps"] < runs[5].stats["steps"]
-    paper = fd.simulate(sc.build(coords="1N1C"), 0.1, rtol=1e-6)
+    paper = fd.simulate(slider_crank(coords="1N1C"), 0.1, rtol=1e-6)
     assert "note:" not in paper.summary()

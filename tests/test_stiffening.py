@@ -6,7 +6,7 @@ axial strain u' + v'^2/2 (Timoshenko & Gere, *Theory of Elastic Stability*,
 1979, table 8-1 and sec. 8.6 for the beam under tension), derivative checks
 by central differences, and an energy quadrature written independently here.
 
-The beam is the paper's connecting rod (cases/slider_crank.py): L = 0.3048 m,
+The beam is the paper's connecting rod (tests/models.py): L = 0.3048 m,
 solid circle d = 6.35e-3 m, E = 2.0e11 Pa, mass 0.07562 kg; simply supported
 (node 1 x, y and node n y held, node n x free) unless stated.
 """
@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from flexdae.cases.slider_crank import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 from flexdae.errors import InputError
 from flexdae.fem.beam import Beam, Material, Section, parse_dof
 from flexdae.mbs.bodies import FlexibleBody
 from flexdae.modes import stiffening
 from flexdae.modes.sets import mode_set
 from flexdae.modes.stiffening import VonKarman
+from tests.models import ROD_DIAMETER, ROD_LENGTH, ROD_MASS
 
 L = ROD_LENGTH  # [m]
 E = 2.0e11  # [Pa], the case's youngs_modulus default

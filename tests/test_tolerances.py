@@ -15,16 +15,16 @@ import warnings
 import numpy as np
 import pytest
 
-from flexdae.cases import slider_crank as sc
 from flexdae.dae.initial import consistent_state
 from flexdae.dae.system import System
 from flexdae.solve import ida
+from tests import models
 
 RTOL = 1e-6
 
 
 def system(**params) -> System:
-    return System(sc.build(**params))
+    return System(models.model_of(params))
 
 
 # -- the layout ---------------------------------------------------------------------
@@ -66,7 +66,7 @@ def test_consistent_nodal_rod_gets_finite_tolerances_for_every_variable():
     aq = atol[: s.nq]
     assert np.all(np.isfinite(atol)) and np.all(atol > 0)
     names = s.layout.coord_names
-    L = sc.ROD_LENGTH  # the largest body: the length scale
+    L = models.ROD_LENGTH  # the largest body: the length scale
     rot = [i for i, n in enumerate(names) if n.startswith("rod.q[") and n.endswith("r]")]
     trans = [i for i, n in enumerate(names) if n.startswith("rod.q[") and n[-2] in "xy"]
     # 4 elements, node 1 pinned (x, y held), node 5 on the slider (y held)
@@ -90,7 +90,7 @@ def test_modal_and_lumped_sets_keep_their_tolerances(coords):
     Psi = s.model.body("rod").modes.Psi
     trans = np.abs(np.vstack([Psi[0::3], Psi[1::3]])).max(axis=0)
     f = s.layout.elastic_coordinates("rod")
-    np.testing.assert_allclose(aq[f], RTOL * sc.ROD_LENGTH * 1e-2 / trans, rtol=1e-14)
+    np.testing.assert_allclose(aq[f], RTOL * models.ROD_LENGTH * 1e-2 / trans, rtol=1e-14)
 
 
 def test_consistent_nodal_rod_runs_and_agrees_with_the_lumped_rod():
@@ -108,10 +108,12 @@ def test_consistent_nodal_rod_runs_and_agrees_with_the_lumped_rod():
     """
     peaks = {}
     for mass, elements in (("lumped", 4), ("consistent", 4), ("lumped", 8)):
-        res = sc.run(coords="Nodal", mass=mass, elements=elements, t_end=0.0125, dt_out=1e-4)
+        res = models.run_slider_crank(
+            coords="Nodal", mass=mass, elements=elements, t_end=0.0125, dt_out=1e-4
+        )
         assert res.success, res.message
-        peaks[mass, elements] = np.abs(sc.probes(res)["mid_y_local"]).max()
-        assert res.drift["position"].max() < 1e-6 * sc.ROD_LENGTH  # measured 1.2e-9 m
+        peaks[mass, elements] = np.abs(models.slider_crank_probes(res)["mid_y_local"]).max()
+        assert res.drift["position"].max() < 1e-6 * models.ROD_LENGTH  # measured 1.2e-9 m
     lumped, consistent, refined = peaks["lumped", 4], peaks["consistent", 4], peaks["lumped", 8]
     assert lumped > 1e-2  # the rod does bend (16.8 mm)
     assert consistent == pytest.approx(lumped, rel=0.08)
@@ -128,9 +130,9 @@ def test_expected_deflection_is_the_simply_supported_beam_under_a_uniform_load()
     rod = s.model.body("rod")
     a = 1e3  # m/s^2
     E = 2e11
-    I = np.pi * sc.ROD_DIAMETER**4 / 64
-    q = sc.ROD_MASS / sc.ROD_LENGTH * a
-    expected = 5 * q * sc.ROD_LENGTH**4 / (384 * E * I)
+    I = np.pi * models.ROD_DIAMETER**4 / 64
+    q = models.ROD_MASS / models.ROD_LENGTH * a
+    expected = 5 * q * models.ROD_LENGTH**4 / (384 * E * I)
     assert ida.expected_deflection(rod, a) == pytest.approx(expected, rel=1e-9)
 
 
@@ -138,7 +140,7 @@ def test_deflection_tolerance_leaves_the_paper_rod_alone_and_tightens_a_stiff_on
     """0.1 d_b of the paper's rod (3.2 mm under L w^2 = 1.9e4 m/s^2) is above 1e-2 L
     (3.05 mm), so its tolerances are unchanged; a rod 1e4 times stiffer deflects 1e4
     times less and gets 1e-2 L / (0.1 d_b) = 9.5e3 times tighter ones."""
-    for E, ratio in ((2e11, 1.0), (2e15, 1e-2 * sc.ROD_LENGTH / 3.2e-7)):
+    for E, ratio in ((2e11, 1.0), (2e15, 1e-2 * models.ROD_LENGTH / 3.2e-7)):
         s = system(coords="1N1C", youngs_modulus=E)
         q, v, _, _ = consistent_state(s, 0.0, *s.model.initial_coordinates())
         f = s.layout.elastic_coordinates("rod")
@@ -152,7 +154,7 @@ def _mid_span_error(youngs_modulus, rtol, elastic_atol, reference):
     reference run's peak (1N1C, undeformed start: started quasi-static with these
     tolerances a stiff rod still spends most of its steps at BDF order 1,
     flexdae.solve.ida module docstring, "Step controller")."""
-    res = sc.run(
+    res = models.run_slider_crank(
         coords="1N1C",
         youngs_modulus=youngs_modulus,
         t_end=0.0125,
@@ -160,7 +162,7 @@ def _mid_span_error(youngs_modulus, rtol, elastic_atol, reference):
         rtol=rtol,
         elastic_atol=elastic_atol,
     )
-    y = sc.probes(res)["mid_y_local"]
+    y = models.slider_crank_probes(res)["mid_y_local"]
     return np.abs(y - reference).max() / np.abs(reference).max()
 
 
@@ -173,8 +175,8 @@ def test_a_stiff_rod_gets_the_paper_rods_relative_accuracy_with_deflection_toler
     proportional to rtol), and more than 100 rtol off with "length" (the bug this
     option fixes)."""
     refs = {
-        E: sc.probes(
-            sc.run(
+        E: models.slider_crank_probes(
+            models.run_slider_crank(
                 coords="1N1C",
                 youngs_modulus=E,
                 t_end=0.0125,
@@ -205,5 +207,5 @@ def test_deflection_tolerance_stops_at_the_round_off_of_the_equations():
     f = s.layout.elastic_coordinates("rod")
     aq = ida.tolerances(s, q, v, 1e-10, "ggl", "deflection")[f]
     Psi = s.model.body("rod").modes.translations
-    floor = ida.DEFLECTION_FLOOR * sc.ROD_LENGTH
+    floor = ida.DEFLECTION_FLOOR * models.ROD_LENGTH
     np.testing.assert_allclose(aq * np.abs(Psi).max(axis=0), floor, rtol=1e-12)
