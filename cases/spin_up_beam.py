@@ -28,11 +28,7 @@ bending. Set it to false to see flexdae stop with a SolverError (deflection
 beyond ``divergence_bound`` x L) instead of running on.
 
 ``beam_theory=exact`` (geometrically exact co-rotational elements,
-``flexdae.modes.stiffening.ExactBeam``) is the converged physics: against exact
-Nodal on 20 consistent elements, von Karman is 4.8 % off at Os = 4 and 30 % at
-Os = 10 (its peak lag -3.38 m against -2.77 m), exact Nodal on the default 10
-lumped elements 0.86 % and 0.77 %, the exact 3N + axial field 4.1 % and 18 %
-(benchmarks/theory_study.py, measured 2026-12-16).
+``flexdae.modes.stiffening.ExactBeam``) is the converged physics.
 
 Membrane locking, and what the bases need. ``flexdae.modes.stiffening`` takes
 each element's membrane strain as its mean, so the Nodal mesh relaxes a bent
@@ -52,27 +48,8 @@ the classic runs, slower (IDA follows the stiff axial content of the F
 shapes). ``axial_modes=tip`` (one uniform stretch) and ``none`` are there to
 show the difference.
 
-Measured 2026-12-14 (rtol 1e-5, 10 elements, lumped mass, shared 2-core
-machine), peak tip deflection, stiffened, Ts = 15 s, to t = 20 s:
-
-    Os = 4:  Nodal -1.6269 m (17 s), 3N + all -1.6271 m (4.0 s),
-             3N + foreshortening -1.6271 m (21 s)
-    Os = 10: Nodal -3.3792 m (26 s), 3N + all -3.3760 m (1.3 s),
-             3N + foreshortening -3.3761 m (64 s)
-
-(max difference of 3N + all from Nodal over the run 0.19 % / 11 % of the
-peak, up to t = 10 s 0.11 % / 3.1 %; 5N 0.05 % / 2.7 %). Nodal converges
-with the mesh: Os = 4, to t = 10 s, 4/8/16 elements -1.6911/-1.6332/-1.6193 m
-(changes in ratio 0.24, h^2);
-
-and the slow spin-up Os = 4, Ts = 60 s follows the spinning quasi-static
-deflection (``rotating_quasi_static_tip_deflection``, peak -0.3710 m) within
-1.2 % (3N + all, 3N + foreshortening); with ``tip`` the peak is -0.114 m.
-
-Tolerance: rtol defaults to 1e-5; at Os = 10 the 3N + all run differs from
-one at 1e-6 by 6.5e-5 of the peak tip deflection over the run (2.3e-5 in the
-peak) and takes 2.5 s (3652 steps) instead of 39 s (336 thousand: the
-tighter atol of the axial coordinates makes IDA follow the axial vibration).
+rtol defaults to 1e-5. What the bases, the meshes, the tolerance and the
+theories were measured to give: ``docs/validation/spin_up_beam.md``.
 
 Probes (hub = body frame):
 
@@ -86,10 +63,8 @@ Probes (hub = body frame):
                     foreshortening by bending); exact the change of the arc
                     length of the deformed axis (each element's chord
                     stretch plus its shallow-arch bow, the co-rotational
-                    measure). With beam_theory=exact at Os = 10 the von Karman
-                    formula read -6.9 mm at the peak lag (the section angles
-                    are not slopes there); this measure stays >= 0 (min
-                    -2e-8 m) and peaks at 1.354 mm
+                    measure; with beam_theory=exact the section angles are
+                    not slopes, so the von Karman formula would be wrong there)
     hub_torque      torque of the driver on the beam about +Z [N m]
 
 Run: ``flexdae run cases/spin_up_beam.py --set spin_rate=10 --out out/spin10``.

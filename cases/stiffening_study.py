@@ -24,20 +24,15 @@ the peak mid-span deflection over one crank revolution:
     ``axial_set`` (the constraint modes of every axial DOF) the full axial
     field for comparison;
 (c) linear against stiffened over the crank speed: close at low speed,
-    far apart at 2400 rpm. Measured (Nodal, 16 elements, 2026-12-14): gap
-    (linear - stiffened) / stiffened peak +0.5 % at 300 rpm, +11 % at 1200,
-    +7 % at 1800, +109 % at 2400 and +17 % at 3600 rpm: not monotonic, the
-    linear peak depends on how the crank harmonics fall against the rod's
-    bending frequency. At 3600 rpm the stiffened peak is 47 mm, 16 % of the
-    rod length: beyond the moderate slopes of von Karman's strain.
+    far apart at the paper's 2400 rpm (what was measured:
+    ``docs/theory/beam_theories.md``).
 
 Runs start quasi-statically (``initial="quasi-static"``, less start-up
 ringing; it converges at every speed of ``SPEEDS``, 300-3600 rpm, with the
-stiffening tangent) and last one revolution. The whole study took 233 s on
-a shared 2-core machine (2026-12-14); the tables are in
+stiffening tangent) and last one revolution; the tables are in
 ``docs/stiffening/stiffening.md``.
 
-Run: ``python -m cases.stiffening_study --out docs/stiffening`` (``--quick``:
+Run: ``python -m flexdae.cases.stiffening_study --out docs/stiffening`` (``--quick``:
 8-element sweep, fewer meshes) writes ``stiffening.md`` and
 ``stiffening.png``. The functions return plain dicts; the tests
 (``tests/test_stiffening_cases.py``) run a small subset.

@@ -242,7 +242,7 @@ def stability_hint(stats: dict, options: dict) -> str:
         f"elastic mode ({w / (2 * np.pi):.3g} Hz): BDF orders 3-5 are stable only for h w "
         "below ~0.5, so that mode, not rtol, set the step (a looser rtol will not help); "
         "max_order=2 is A-stable and lets rtol set it, often faster for nodal rods at "
-        "rtol >= 1e-4 (README, 'Geometrically exact beams')"
+        "rtol >= 1e-4 (docs/benchmarks/exact_beams.md)"
     )
 
 
