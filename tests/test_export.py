@@ -150,6 +150,11 @@ def test_vtu_files_read_back_with_meshio(exported):
         np.testing.assert_allclose(
             m.point_data["displacement"][:, :2], res.deformation("rod")[k], atol=1e-15
         )
+        # point j of the file is node j + 1, as joints and Results(node=) number it
+        np.testing.assert_array_equal(m.point_data["node"], np.arange(1, len(m.points) + 1))
+        np.testing.assert_allclose(
+            m.points[2, :2], res.node_positions("rod", node=3)[k], atol=1e-12
+        )
         # reference + A u is the deformed node
         np.testing.assert_allclose(
             m.point_data["reference_position"] + m.point_data["displacement_global"],

@@ -41,6 +41,7 @@ import numpy as np
 from flexdae.cli.common import load_case, parse_sets, progress_callback, versions
 from flexdae.errors import InputError, OutputError, RunInterrupted, SolverError
 from flexdae.solve import interrupts
+from flexdae.studies.loader import case_name
 
 __all__ = [
     "RunFiles",
@@ -201,11 +202,11 @@ def run_case(
 
     if out is not None:
         prepare_out(out)
-    p = resolve(module.PARAMETERS, params, module.__name__)
+    p = resolve(module.PARAMETERS, params, case_name(module))
     streamed = out is not None and _accepts(module, "simulate_options")
     if resume is not None and not streamed:
         raise InputError(
-            f"--resume: the case {module.__name__}'s run() takes no simulate_options, which "
+            f"--resume: the case {case_name(module)}'s run() takes no simulate_options, which "
             "resuming needs (the cases of this repository take them)"
         )
     files = RunFiles(out, module, p, resume) if out is not None else None
@@ -295,10 +296,10 @@ def _resumed(args, module) -> tuple[Path, dict, dict]:
         ) from None
     # by the module's own name: a run of cases/slider_crank.py recorded before the cases
     # were installed as flexdae.cases says "slider_crank" or "cases.slider_crank"
-    if str(info.get("case")).rpartition(".")[2] != module.__name__.rpartition(".")[2]:
+    if str(info.get("case")).rpartition(".")[2] != case_name(module):
         raise InputError(
             f"--resume {args.resume!r}: that run is of case {info.get('case')!r}, not "
-            f"{module.__name__!r}"
+            f"{case_name(module)!r}"
         )
     sets = parse_sets(args.set)
     other = sorted(k for k in sets if k != "t_end")
@@ -363,7 +364,9 @@ def add_run_command(subparsers) -> None:
     r = subparsers.add_parser(
         "run", help="run one scene and write probes.csv, results.h5, run.json"
     )
-    r.add_argument("case", help="case file (cases/slider_crank.py) or module")
+    r.add_argument(
+        "case", help="case file (cases/slider_crank.py), installed case (slider-crank) or module"
+    )
     r.add_argument("--set", action="append", metavar="NAME=VALUE", help="scene parameter")
     r.add_argument("--out", metavar="DIR")
     r.add_argument(

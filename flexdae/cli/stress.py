@@ -28,7 +28,7 @@ from flexdae.studies.runner import echo
 __all__ = ["add_stress_command", "cmd_stress"]
 
 DEFAULT_OUT = "out/stress"
-DEFAULT_CASES = ("slider_crank", "spin_up_beam")  # of the repository's cases/; missing ones skipped
+DEFAULT_CASES = ("slider_crank", "spin_up_beam")  # in flexdae.cases; missing ones skipped
 
 
 def cmd_stress(args) -> None:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from flexdae.cli.common import load_case, parse_sets
 from flexdae.errors import InputError
+from flexdae.studies.loader import case_name
 
 __all__ = ["add_export_commands", "cmd_animate", "cmd_plot"]
 
@@ -51,7 +52,7 @@ def _case_drawing(args, source):
     if run_json.exists():
         params = dict(json.loads(run_json.read_text()).get("parameters", {}))
     params.update(parse_sets(args.set))
-    return case_drawing(module, resolve(module.PARAMETERS, params, module.__name__))
+    return case_drawing(module, resolve(module.PARAMETERS, params, case_name(module)))
 
 
 def _default_out(source) -> Path:

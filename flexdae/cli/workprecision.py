@@ -138,7 +138,9 @@ def add_workprecision_command(subparsers) -> None:
             "self-convergence, discretisation vs time-integration error)."
         ),
     )
-    w.add_argument("case", help="case file (cases/slider_crank.py) or module")
+    w.add_argument(
+        "case", help="case file (cases/slider_crank.py), installed case (slider-crank) or module"
+    )
     w.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="parameter of every run (repeatable)"
     )

@@ -26,6 +26,8 @@ straight along body x)::
     rotation             (n,)   elastic nodal rotation [rad]
     reference_position   (n, 3) R + A s0_j, the undeformed node carried by the frame [m]
     velocity             (n, 3) r_j' = R' + B s_j theta' + A u_j' (global) [m/s]
+    node                 (n,)   the node's number 1..n, as joints and DOF names count
+                         (VTK's point ids count from 0)
 
 Cell data of a flexible body (one value per element; sign convention below),
 in the beam theory of the body (``beams_from_model`` hands the exporter each
@@ -363,6 +365,7 @@ class _Exporter:
             for key in ("rotation", "stress", "von_mises"):
                 if key in d:
                     pdata[key] = d[key][k].copy()
+            pdata["node"] = np.arange(1.0, n + 1.0)
             cdata = {key: val[k].copy() for key, val in d.get("cells", {}).items()}
             return Part(name, "flexible", _xyz(d["pos"][k]), cells, pdata, cdata)
         c = r.coordinates(name)

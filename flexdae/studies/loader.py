@@ -26,6 +26,7 @@ from flexdae.errors import InputError
 __all__ = [
     "CASES",
     "CaseNotFoundError",
+    "case_name",
     "case_table",
     "import_case",
     "installed_cases",
@@ -119,6 +120,12 @@ def load_case(spec: str, *, require=CASE_ATTRS):
                     ) from None
     _check(module, spec, require)
     return module
+
+
+def case_name(module) -> str:
+    """The name a case goes by in messages: its module's own name (``slider_crank``
+    for ``flexdae.cases.slider_crank`` and for a file ``slider_crank.py``)."""
+    return module.__name__.rpartition(".")[2]
 
 
 def import_case(name: str, file: str | None = None):
