@@ -35,7 +35,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-CASE = "flexdae.cases.slider_crank"
 STARTED = time.perf_counter()  # the budget counts from the process start
 
 
@@ -201,9 +200,20 @@ def _per_call(f, seconds: float) -> float:
     return best
 
 
+def _case():
+    """The slider-crank of the flexdae imported: ``flexdae.cases`` (the installed cases),
+    or an older worktree's top-level ``cases/`` (on sys.path) before they were installed."""
+    try:
+        from flexdae.cases import slider_crank as sc
+    except ImportError:
+        from cases import slider_crank as sc
+    return sc
+
+
 def run(spec) -> None:
     import flexdae as fd
-    from flexdae.cases import slider_crank as sc
+
+    sc = _case()
 
     opts, dropped, use_progress = choose_options(fd, sc, spec)
     emit(
@@ -258,17 +268,17 @@ def run(spec) -> None:
 def reference(spec) -> None:
     """The converged reference with flexdae's own work-precision reference run."""
     import flexdae as fd
-    from flexdae.cases import slider_crank as sc
 
+    sc = _case()
     try:
         from flexdae.studies import workprecision as wp
     except ImportError:  # the old code (before flexdae/studies/)
         from flexdae import workprecision as wp
     from flexdae.scene import resolve
 
-    params = resolve(sc.PARAMETERS, spec["params"], CASE)
+    params = resolve(sc.PARAMETERS, spec["params"], sc.__name__)
     emit("info", flexdae=os.path.dirname(fd.__file__), case=sc.__file__, options=params)
-    rec = wp._run_point(CASE, sc.__file__, params, 1)
+    rec = wp._run_point(sc.__name__, sc.__file__, params, 1)
     if rec["status"] != "ok":
         emit("error", message=rec["message"][:1000])
         return
