@@ -139,9 +139,9 @@ def test_a_joint_on_a_quasi_static_mode_is_refused():
     """The slider-crank's rod in normal modes: every mode moves the slider pin's node
     axially, so joint B acts on the quasi-static ones: ModelError naming the rows and the
     way out, before any integration."""
-    from cases import slider_crank
+    from tests.models import slider_crank
 
-    model = slider_crank.build(coords="6N", mass="consistent", quasi_static_hz=300.0)
+    model = slider_crank(coords="6N", mass="consistent", quasi_static_above=300.0)
     with pytest.raises(fd.ModelError, match=r"rows B\.x.*quasi-static modes.*craig_bampton"):
         fd.simulate(model, 1e-3)
 
