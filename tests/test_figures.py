@@ -267,13 +267,17 @@ def _clean(caplog):
 
 
 def test_peer_comparison_figure(tmp_path, caplog):
-    """bench_peer's figure from its table in docs/theories/bench_peer.txt (each row
-    once although the file prints the table twice): the peer's two meshes beside
-    flexdae's settings, error against time on log-log axes."""
+    """bench_peer's figure from its table in docs/theories/bench_peer.txt (the
+    slider-crank's rows, each once; the spin-up's table below it is not read): the
+    peer's fixed steps beside flexdae's settings, error against time on log-log axes;
+    each row with its mid-span and both reactions' errors (the peer's are the same in
+    every run: fixed steps)."""
     bench = _benchmark("bench_peer")
     rows = bench.read_table(DOCS / "theories" / "bench_peer.txt")
-    assert len(rows) == 2 + len(bench.FLEXDAE_RUNS)
-    assert rows[1][:3] == ("peer: Exudyn ANCF cable 8, h = 1e-5", pytest.approx(0.0028), 0.47)
+    assert len(rows) == len(bench.PEER_RUNS) + len(bench.FLEXDAE_RUNS)
+    name, mid, *_, rx, ry = rows[2]
+    assert name == "peer: Exudyn ANCF cable 8, h = 4e-05"
+    assert (mid, rx, ry) == pytest.approx((0.0035, 0.0358, 0.0111))
     path = bench.figure(rows, tmp_path / "bench_peer.png")
     assert path.stat().st_size > 20_000
     assert _clean(caplog) == []

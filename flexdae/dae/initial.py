@@ -126,7 +126,8 @@ def _static_modes(system, t0, q, v, *, tol, max_iter):
     """The quasi-static modes j on their static equation at t0,
     M_jk a_k + (Phi_q^T lam)_j - Q_j(q, v) = 0 with (a_k, lam) of the index-1 system
     of the other coordinates k: Newton in q_j with the elastic tangent, a and lam
-    renewed at each step (ModelError if a constraint acts on one of them)."""
+    renewed at each step, the tangent that of the start (ModelError if a constraint acts
+    on one of them)."""
     j = system.quasi_static
     P = system.phi_q(q)
     touched = np.flatnonzero(np.abs(P[:, j]).max(axis=1) > 0)
@@ -141,11 +142,14 @@ def _static_modes(system, t0, q, v, *, tol, max_iter):
             "(flexdae.craig_bampton), or a higher quasi_static_above"
         )
     q = q.copy()
+    # the tangent of the start (Newton's with a fixed tangent: the inertia loads and
+    # the nonlinear elastic forces change little over these steps, and the tangent of
+    # an exact beam is evaluated in plain Python here)
+    Kt = system.elastic_tangent(q)[np.ix_(j, j)]
     for _ in range(max_iter):
         a, lam = system.index1(t0, q, v)
         st = system.terms(t0, q, v)
         g = st.mass[j] @ a + st.phi_q[:, j].T @ lam - st.applied[j]
-        Kt = system.elastic_tangent(q)[np.ix_(j, j)]
         dq = -np.linalg.solve(Kt, g)
         q[j] += dq
         if np.abs(dq).max() <= tol * float(np.abs(q[j]).max()):
