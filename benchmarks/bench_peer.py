@@ -50,7 +50,7 @@ HERE = Path(__file__).resolve().parent
 PEER = HERE / "peer_exudyn"
 BASE = {"rpm": 2400.0, "t_end": 0.1, "dt_out": 1e-5}
 NODAL8 = {"coords": "Nodal", "elements": 8, "mass": "consistent"}
-# the documented accuracy setting (README, "Geometrically exact beams"): the rod in the
+# the documented accuracy setting (README, "Exact beams, fast"): the rod in the
 # complete Craig-Bampton set on its pins (the span of Nodal 8), its modes above 3 kHz
 # quasi-static (FlexibleBody quasi_static_above), IDA at its defaults but rtol 1e-4
 QUASI_STATIC = {"coords": "CB", "elements": 8, "mass": "consistent", "quasi_static_hz": 3000.0}

@@ -54,9 +54,9 @@ the modal sets (1N1C, 1N1C1F, 2N1C3F) and the paper's linear lumped Nodal 4 rod
 were as fast or faster with order 5 at every rtol from 1e-3 to 1e-6 for the
 same error (1N1C at rtol 1e-4: order 2 4.4 % off, order 5 0.08 %). Hence the
 default stays 5, and nodal rods at loose tolerances take ``max_order=2``
-(README, "Geometrically exact beams"). The older measurement on the 4-element
-linear Nodal rod at rtol 1e-6 (orders 3 and 2: 5.2x and 0.7x the steps of order
-5, 6x and 2.3x its wall time) agrees.
+(docs/benchmarks/exact_beams.md), or, faster, quasi-static modes (below). The
+older measurement on the 4-element linear Nodal rod at rtol 1e-6 (orders 3 and
+2: 5.2x and 0.7x the steps of order 5, 6x and 2.3x its wall time) agrees.
 What holds the step on elastic bodies, measured with ``simulate(trace=...)``
 and ``flexdae.solve.budget`` (docs/theory/step_size.md): on the exact nodal rod
 the velocity errors of modes of 2-70 kHz, which nobody looks at, at both
