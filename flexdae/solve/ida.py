@@ -693,20 +693,23 @@ def simulate(
 
     t_build = time.perf_counter()
     system = System(model)
-    if system.massless.size and formulation == "index3":
-        names = ", ".join(system.layout.coord_names[i] for i in system.massless[:3])
-        raise InputError(
-            f"simulate: formulation='index3' with coordinates without inertia ({names}, ...: "
-            "lumped-mass rotations kept as coordinates) is not supported (its velocity "
-            "projection needs an inertial metric); use formulation='ggl' or mass='consistent'"
-        )
-    if system.quasi_static.size and formulation == "index3":
-        names = ", ".join(system.layout.coord_names[i] for i in system.quasi_static[:3])
-        raise InputError(
-            f"simulate: formulation='index3' with quasi-static modes ({names}, ...: "
-            "FlexibleBody quasi_static_above) is not supported: their velocities are "
-            "algebraic, and index 3 error-tests no velocity; use formulation='ggl'"
-        )
+    for which, what in (
+        (
+            system.massless,
+            "coordinates without inertia ({names}, ...: lumped-mass rotations kept as "
+            "coordinates) is not supported (its velocity projection needs an inertial "
+            "metric); use formulation='ggl' or mass='consistent'",
+        ),
+        (
+            system.quasi_static,
+            "quasi-static modes ({names}, ...: FlexibleBody quasi_static_above) is not "
+            "supported: their velocities are algebraic, and index 3 error-tests no velocity; "
+            "use formulation='ggl'",
+        ),
+    ):
+        if which.size and formulation == "index3":
+            names = ", ".join(system.layout.coord_names[i] for i in which[:3])
+            raise InputError("simulate: formulation='index3' with " + what.format(names=names))
     if resume is None:
         q0, v0 = model.initial_coordinates()
         q, v, a, lam = consistent_state(system, t0, q0, v0, elastic=initial)
