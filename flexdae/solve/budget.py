@@ -118,7 +118,8 @@ def error_budget(model: Model, t_end: float, *, skip: float = 0.1, **options) ->
     **options
         simulate's options (rtol, max_order, formulation, ...).
     """
-    from flexdae.solve.ida import EXCLUDED, simulate, stiffest_frequency
+    from flexdae.solve.ida import simulate
+    from flexdae.solve.tolerances import EXCLUDED, stiffest_frequency
 
     system = System(model)
     L = system.layout

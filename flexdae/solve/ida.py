@@ -192,7 +192,7 @@ import os
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -210,12 +210,21 @@ from flexdae.errors import (
     check_positive,
 )
 from flexdae.mbs.model import Model
-from flexdae.post.results import BodyInfo, Results, Status, index3_warning, peek
+from flexdae.post.results import Results, Status, index3_warning, peek
 from flexdae.solve import ida_native, interrupts, outputs
+from flexdae.solve.postprocess import _postprocess
+from flexdae.solve.tolerances import (  # the names below: re-exported as they were
+    DEFLECTION_FLOOR,  # noqa: F401
+    ELASTIC_ATOLS,
+    EXCLUDED,  # noqa: F401
+    expected_deflection,  # noqa: F401
+    length_scale,  # noqa: F401
+    stiffest_frequency,
+    tolerances,
+)
 
 log = logging.getLogger(__name__)
 
-EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
 EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any small-strain shape
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
@@ -223,8 +232,6 @@ JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
 CONTROLLER_MAX_SIZE = 200  # the two settings above up to this many DAE variables (docstring)
-ELASTIC_ATOLS = ("length", "deflection")
-DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
 
 
 @dataclass(frozen=True)
@@ -389,120 +396,6 @@ def _output_times(opts, t0: float, t_end: float) -> np.ndarray:
     t_out = t0 + dt * np.arange(n + 1)
     t_out[-1] = t_end
     return t_out
-
-
-def length_scale(model: Model) -> float:
-    L = [b.modes.length for b in model.bodies if getattr(b, "modes", None) is not None]
-    for b in model.bodies:
-        pts = getattr(b, "points", {})
-        L += [float(np.linalg.norm(p)) for p in pts.values()]
-    L = [x for x in L if x > 0]
-    return max(L) if L else 1.0
-
-
-def tolerances(
-    system: System, q0, v0, rtol: float, formulation: str, elastic_atol: str = "length"
-) -> np.ndarray:
-    """Per-variable absolute tolerances (module docstring), shape (N,).
-
-    Parameters
-    ----------
-    system : dae.System
-    q0, v0 : ndarray, shape (nq,)
-        Consistent initial coordinates and velocities (v0 sets the frequency scale).
-    rtol : float
-    formulation : {"ggl", "index3"}
-    elastic_atol : {"length", "deflection"}
-        The translation scale of each body's elastic coordinates: ``"length"``
-        (default) 1e-2 L, L the model's length scale, for every body;
-        ``"deflection"`` min(1e-2 L, 0.1 d_b), d_b the body's static deflection under
-        a uniform acceleration L w_ref^2 (``expected_deflection``), so a stiff body's
-        deformation is error-tested to the same fraction of itself as a flexible one's
-        (the paper's rod: 0.1 d_b = 3.2 mm > 1e-2 L = 3.05 mm, unchanged), with the
-        atol kept above ``DEFLECTION_FLOOR`` L, the round-off of the equations
-        (without it a plate 1e4 times stiffer than steel at rtol 1e-8, atol 1e-17 m,
-        failed IDA's error test at t = 0).
-
-    Returns
-    -------
-    ndarray, shape (N,)
-        Finite and positive; ``EXCLUDED`` for the variables out of the error test.
-    """
-    model, L = system.model, system.layout
-    Lref = length_scale(model)
-    wref = max(1.0, float(np.abs([b.angular_velocity for b in model.bodies]).max()))
-    wref = max(wref, float(np.abs(v0[L.theta_indices]).max()))
-    aq = np.empty(system.nq)
-    aq[L.translation_mask] = rtol * Lref
-    aq[L.angle_mask] = rtol
-    accel = Lref * wref**2  # the inertia-load scale [m/s^2]
-    for b in model.bodies:
-        if b.n_elastic:
-            scale = 1e-2 * Lref
-            if elastic_atol == "deflection":
-                scale = min(scale, 0.1 * expected_deflection(b, accel))
-                # not below what double precision resolves of the body's motion: the
-                # elastic coordinates come out of equations whose terms are ~ L
-                scale = max(scale, DEFLECTION_FLOOR * Lref / rtol)
-            aq[L.elastic_coordinates(b.name)] = _elastic_tolerances(b, rtol * scale)
-    n = L.size(formulation)
-    atol = np.full(n, EXCLUDED)
-    atol[: system.nq] = aq
-    if formulation == "ggl":
-        atol[system.nq : 2 * system.nq] = aq * wref
-        # the velocities of coordinates without inertia: algebraic and linear in the
-        # other velocities ((K_t v)_r = 0, equations.massless_rows), so Newton converges
-        # them in one step; in the error test, the round-off of the coordinates times
-        # cj = 1/h reached them through K_rt / K_rr and failed Newton's convergence test
-        # at the first steps (measured: a lumped exact pendulum stopped at t = 1e-9 s)
-        atol[system.nq + system.massless] = EXCLUDED
-        atol[system.nq + system.quasi_static] = EXCLUDED  # algebraic: no acceleration
-    return atol
-
-
-def stiffest_frequency(model: Model) -> float:
-    """The highest natural frequency [rad/s] of the model's elastic bodies on their own
-    reference conditions (``FlexibleBody.dynamic_frequencies``: with their quasi-static
-    modes following the others); 0 without elastic bodies. With BDF
-    orders 3-5 it bounds the step of an undamped model (h w < ~0.5; module docstring):
-    ``Results.summary`` says so when the steps show it."""
-    freqs = [float(np.max(b.dynamic_frequencies, initial=0.0)) for b in model.bodies if b.n_elastic]
-    return max(freqs, default=0.0)
-
-
-def expected_deflection(body, accel: float) -> float:
-    """The largest nodal translation [m] of a body's static deflection under a uniform
-    acceleration ``accel`` [m/s^2] across (body y) or along (body x) its frame, on its
-    reference conditions and in its own basis: u = Psi K^-1 (accel C[k]) with
-    C = sum w_k E_k the invariant of ``modes.Invariants`` (for the paper's simply
-    supported rod under accel across it, 5 q L^4 / (384 E I) with q = rho A accel, to the
-    discretization; tests/test_tolerances.py)."""
-    loads = accel * body.inv.C.T  # (m, 2): the generalized inertia forces
-    try:
-        q = np.linalg.solve(body.K, loads)
-    except np.linalg.LinAlgError:
-        q = np.linalg.lstsq(body.K, loads, rcond=None)[0]
-    return float(np.abs(body.modes.translations @ q).max())
-
-
-def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
-    """atol of a body's elastic coordinates from a nodal translation tolerance [m].
-
-    A coordinate whose nodal vector moves some node gets ``atol_length``
-    divided by its largest nodal translation; one that moves none (a nodal
-    rotation DOF of a consistent-mass "Nodal" set, whose translation rows are
-    exactly zero) gets the slope ``atol_length / L_body`` divided by its
-    largest nodal rotation, so it stays in IDA's error test.
-    """
-    modes = body.modes
-    trans = np.abs(modes.translations).max(axis=0)
-    rot = np.abs(modes.rotations).max(axis=0, initial=0.0)
-    moves = trans > 1e-12 * max(float(trans.max()), 1e-300)
-    out = np.empty(modes.size)
-    out[moves] = atol_length / trans[moves]
-    slope = atol_length / modes.length
-    out[~moves] = slope / np.where(rot[~moves] > 0, rot[~moves], 1.0)
-    return out
 
 
 def simulate(
@@ -1529,85 +1422,3 @@ def sparsity_pattern(system: System, formulation: str):
         nz |= J != 0
     nz |= np.eye(N, dtype=bool)
     return sp.csc_matrix(nz.astype(float))
-
-
-_CHUNK = 2000  # output times per batched post-processing call
-
-
-def _postprocess(system: System, formulation, t, Y) -> dict:
-    """The Results fields computed from the integrated states Y, shape (T, N)."""
-    L = system.layout
-    T = t.size
-    q, v = Y[:, L.q()], Y[:, L.v()]
-    a = np.empty_like(q)
-    lam = np.empty((T, system.nc))
-    dpos, dvel = np.empty(T), np.empty(T)
-    energy = {"kinetic": np.empty(T), "strain": np.empty(T), "potential": np.empty(T)}
-    # IDA neither error-tests nor converges index-3 velocities (module
-    # docstring): measured up to 10 m/s off Phi_q v = -Phi_t on the
-    # slider-crank at 300 rpm. They are reported projected; drift keeps theirs.
-    project = formulation == "index3"
-    if project:
-        v = v.copy()
-    for k0 in range(0, T, _CHUNK):  # chunks bound the (T, n, n) temporaries
-        k1 = min(T, k0 + _CHUNK)
-        o = system.outputs_many(t[k0:k1], q[k0:k1], v[k0:k1], project_velocities=project)
-        v[k0:k1], a[k0:k1], lam[k0:k1] = o["v"], o["a"], o["lam"]
-        dpos[k0:k1], dvel[k0:k1] = o["drift_position"], o["drift_velocity"]
-        for key in energy:
-            energy[key][k0:k1] = o[key]
-    bodies = {}
-    for b, s in zip(system.model.bodies, system.sl):
-        if hasattr(b, "modes"):  # flexible (possibly with zero modes in view)
-            # with its beam theory: the meaning of its nodal rotations at large
-            # deflections, which a results file then carries (its probes need it)
-            info = BodyInfo.of_modes(b.name, s, b.modes)
-            theory = getattr(b, "beam_theory", None)
-            bodies[b.name] = info if theory is None else replace(info, beam_theory=theory)
-        else:
-            bodies[b.name] = BodyInfo(b.name, s, "rigid")
-    return {
-        "t": t,
-        "q": q,
-        "v": v,
-        "a": a,
-        "lam": lam,
-        "mu": Y[:, L.mu()] if formulation == "ggl" else None,
-        "coord_names": L.coord_names,
-        "row_names": L.row_names,
-        "bodies": bodies,
-        "joints": _joint_reactions(system, lam),
-        "drift": {"position": dpos, "velocity": dvel},
-        "energy": energy,
-    }
-
-
-def _joint_reactions(system: System, lam: np.ndarray) -> dict:
-    """Force and moment ON each body BY each joint over time, -L^T lam (Haug 1989, 6.6).
-
-    Parameters
-    ----------
-    lam : ndarray, shape (T, nc)
-
-    Returns
-    -------
-    dict
-        ``{joint: {"slice": slice, "bodies": {body: {"force": (T, 2) [N], "moment": (T,) [N m]}}}}``
-    """
-    T = lam.shape[0]
-    joints = {}
-    names = [b.name for b in system.model.bodies]
-    for c, sl in zip(system.constraints, system.cl):
-        per = {}
-        for tm in c.terms:
-            bname = names[tm.body]
-            ent = per.setdefault(bname, {"force": np.zeros((T, 2)), "moment": np.zeros(T)})
-            gen = -lam[:, sl] @ tm.L  # (T, dim): -L^T lam, all output times at once
-            if tm.kin.dim == 2:
-                ent["force"] += gen
-            elif tm.kin.k == 2:
-                ent["moment"] += gen[:, 0]
-            elif tm.kin.k in (0, 1):
-                ent["force"][:, tm.kin.k] += gen[:, 0]
-        joints[c.name] = {"slice": sl, "bodies": per}
-    return joints

@@ -6,7 +6,7 @@ memory, ``flexdae.solve.ida`` hands each integrated state to ``Outputs.add``
 (``Outputs.extend`` for the rows of an ``IDA.solve`` call paused for a flush).
 ``Outputs`` keeps the raw states of the rows not yet post-processed and, when
 a flush is due, post-processes them
-(``ida._postprocess``: the same per-row computations as one call at the end,
+(``solve.postprocess._postprocess``: the same per-row computations as one call at the end,
 so the results are the same numbers), appends them to the results file
 (``post.results.ResultsWriter``: flushed to disk each time), calls
 ``on_flush`` with them, and copies them into the arrays of the final Results
@@ -228,7 +228,7 @@ class Outputs:
     Parameters
     ----------
     postprocess : callable(t, Y) -> dict
-        The Results fields of rows ``t`` (T,), ``Y`` (T, N) (``ida._postprocess``).
+        The Results fields of rows ``t`` (T,), ``Y`` (T, N) (``solve.postprocess._postprocess``).
     make : callable(parts: dict) -> Results
         A Results of post-processed rows (status and options of a run in progress).
     T, N : int
