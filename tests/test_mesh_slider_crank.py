@@ -127,17 +127,20 @@ def test_a_nodal_strip_runs_and_bends_as_the_nodal_beam(tmp_path):
     assert peaks[1] == pytest.approx(peaks[0], rel=2e-2)
 
 
-def test_a_nodal_mesh_body_is_banded(tmp_path):
-    """ "Nodal" on a structure orders its DOFs by reverse Cuthill-McKee, so the body
-    matrices that the DAE applies within their band are narrow: a 64 x 2 quad9 strip
-    (1287 coordinates) has half-bandwidth 69 (1285 in the mesh's own order)."""
-    from flexdae.dae.arrays import bandwidth
+def test_a_nodal_mesh_body_is_stored_by_its_element_couplings(tmp_path):
+    """The equations store a "Nodal" mesh body's G, M_ff, K and D on their sparsity
+    pattern (``dae.arrays.body_pattern``): a node of a quad9 mesh couples with at most
+    the 25 nodes of the 4 cells around it, 50 DOFs, so a 64 x 2 strip (1287
+    coordinates) stores at most 50 entries a row, not 1287."""
+    from flexdae.dae.arrays import body_pattern
 
     path = tmp_path / "strip64.vtu"
     fd.write_mesh(fd.strip_mesh(sc.ROD_LENGTH, H, 64, 2, order=2), path)
     rod = sc.build(coords="Nodal", rod_mesh=str(path), mass="consistent").body("rod")
     assert rod.n_elastic == 1287
-    assert bandwidth(rod.K, rod.inv.M_ff, rod.inv.G) < 100
+    ptr, cols = body_pattern(rod)
+    assert np.diff(ptr).max() <= 50
+    assert cols.size == ptr[-1] < 50 * 1287
 
 
 @pytest.mark.parametrize(

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.dae import equations as eq
 from flexdae.errors import ModelError
@@ -72,16 +73,42 @@ def _erow(E) -> np.ndarray:
     return E[0] + 1j * E[1]
 
 
-def bandwidth(*matrices) -> int:
-    """The half-bandwidth of the union of square matrices' nonzeros (0 for m = 0):
-    ``equations.band``."""
-    bw = 0
-    for A in matrices:
-        A = np.asarray(A)
-        if A.size:
-            i, j = np.nonzero(A)
-            bw = max(bw, int(np.abs(i - j).max(initial=0)))
-    return bw
+def body_pattern(body, energy=None):
+    """The compressed-row pattern (row pointer (m + 1,), columns (nnz,)) that the
+    equations store a body's G, M_ff, K and D on (``equations.body_pattern``): the union
+    of their nonzeros and, with a nonlinear beam ``energy``, of its tangent's (each
+    element couples the coordinates its DOFs take part in; ``BeamEnergy``), and the
+    diagonal. Dense or sparse matrices; none is densified."""
+    m = body.n_elastic
+    if m == 0:
+        return np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    inv = body.inv
+    union = sp.csr_array(sp.eye_array(m))
+    for A in (inv.G, inv.M_ff, body.K, body.D):
+        union = union + abs(sp.csr_array(A))
+    if energy is not None:
+        Psi = np.asarray(energy.Psi)
+        ne = energy.elements
+        nz = np.abs(Psi) > 0
+        # element e: DOFs 3e .. 3e + 5 of the basis rows
+        S = np.zeros((ne, m), dtype=bool)
+        for e in range(ne):
+            S[e] = nz[3 * e : 3 * e + 6].any(axis=0)
+        Ss = sp.csr_array(S.astype(float))
+        union = union + Ss.T @ Ss
+    union = sp.csr_array(union)
+    union.sum_duplicates()
+    union.sort_indices()
+    return union.indptr.astype(np.int64), union.indices.astype(np.int64)
+
+
+def on_pattern(A, ptr, cols) -> np.ndarray:
+    """The values of A (dense or sparse, (m, m)) at a pattern's entries, (nnz,)."""
+    m = ptr.size - 1
+    rows = np.repeat(np.arange(m), np.diff(ptr))
+    if sp.issparse(A):
+        return np.asarray(sp.csr_array(A)[rows, cols], dtype=float).reshape(-1)
+    return np.asarray(A, dtype=float)[rows, cols] if m else np.zeros(0)
 
 
 def evaluate(fn, t: np.ndarray, shape: tuple) -> np.ndarray:
@@ -276,7 +303,13 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     qs = [layout.body(b.name).start for b in bodies]
     ms = [b.n_elastic for b in bodies]
     foff = np.concatenate([[0], np.cumsum(ms)])[:-1]
-    moff = np.concatenate([[0], np.cumsum([m * m for m in ms])])[:-1]
+    energies = {}
+    for i, b in enumerate(bodies):
+        en = getattr(b, "stiffening", None)
+        if isinstance(en, BeamEnergy):
+            energies[i] = en
+    patterns = [body_pattern(b, energies.get(i)) for i, b in enumerate(bodies)]
+    moff = np.concatenate([[0], np.cumsum([c.size for _, c in patterns])])[:-1]
     inv = [b.inv for b in bodies]
     F = {}
     F[eq.B_QS], F[eq.B_M], F[eq.B_FOFF], F[eq.B_MOFF] = (
@@ -291,11 +324,18 @@ def assemble(model, layout: StateLayout, constraints, forces) -> Assembled:
     F[eq.F_C] = _cplx(np.concatenate([_erow(i.C) for i in inv]))
     F[eq.F_CSQ] = _reals(np.concatenate([np.reshape(i.c_sq, -1) for i in inv]))
     F[eq.F_B0] = _reals(np.concatenate([np.reshape(i.b0, -1) for i in inv]))
-    F[eq.M_G] = _reals(np.concatenate([np.ravel(i.G) for i in inv]))
-    F[eq.M_MFF] = _reals(np.concatenate([np.ravel(i.M_ff) for i in inv]))
-    F[eq.M_K] = _reals(np.concatenate([np.ravel(b.K) for b in bodies]))
-    F[eq.M_D] = _reals(np.concatenate([np.ravel(b.D) for b in bodies]))
-    F[eq.B_BW] = _ints([bandwidth(i.G, i.M_ff, b.K, b.D) for i, b in zip(inv, bodies)])
+
+    def values(matrices):
+        return _reals(
+            np.concatenate([np.zeros(0)] + [on_pattern(A, *p) for A, p in zip(matrices, patterns)])
+        )
+
+    F[eq.M_G] = values([i.G for i in inv])
+    F[eq.M_MFF] = values([i.M_ff for i in inv])
+    F[eq.M_K] = values([b.K for b in bodies])
+    F[eq.M_D] = values([b.D for b in bodies])
+    F[eq.M_PTR] = _ints(np.concatenate([p for p, _ in patterns]))
+    F[eq.M_COL] = _ints(np.concatenate([np.zeros(0, np.int64)] + [c for _, c in patterns]))
 
     # points: joint points, then load points, gravity's mass centres, spring ends
     pts: list = []  # (body, s0 complex, E row complex, name)

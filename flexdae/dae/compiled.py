@@ -53,6 +53,7 @@ import numpy as np
 from flexdae.dae.equations import absent
 from flexdae.dae.equations.fields import F_MASSLESS, V_KIND, ivec, sizes
 from flexdae.fem.beam_energy import EXACT, VON_KARMAN
+from flexdae.fem.loops import triplet_sink
 
 log = logging.getLogger(__name__)
 
@@ -98,7 +99,7 @@ GROUPS = {
         tuple(absent.PARTS),
     ),
 }
-ENTRY_POINTS = ("residual", "jacobian", "outputs", "powers")
+ENTRY_POINTS = ("residual", "jacobian", "scatter", "outputs", "powers")
 PART_NAMES = tuple(absent.PARTS)
 
 _modules: dict[str, types.ModuleType] = {}  # loaded generated modules, by name
@@ -296,7 +297,8 @@ def _pinned() -> dict:
         "ivec": (i1, t.int64),
         "rvec": (i1, r1, t.int64),
         "zvec": (i1, z1, t.int64),
-        "body_matrix": (i1, r1, t.int64, t.int64),
+        "body_pattern": (i1, t.int64),
+        "body_values": (i1, r1, t.int64, t.int64),
         "cr_element": (r1, t.float64, r2, t.boolean),
     }
 
@@ -366,6 +368,7 @@ def prepare(arrays, nq: int, N: int) -> types.ModuleType:
     args = _example_arguments(arrays, nq, N)
     mod.residual(*args["residual"])
     mod.jacobian(*args["jacobian"])
+    mod.scatter(*args["scatter"])
     if helper is not None:
         _wait(helper)
     mod.outputs(*args["outputs"])
@@ -386,10 +389,14 @@ def _example_arguments(A, nq: int, N: int) -> dict:
     f, df, ddf = np.zeros((1, nc)), np.zeros((1, nc)), np.zeros((1, nc))
     Fg, Fb = np.zeros((1, npt), dtype=complex), np.zeros((1, npt), dtype=complex)
     Y, Q = np.zeros((1, N)), np.zeros((1, nq))
+    i = np.zeros(0, np.int64)
     return {
         "residual": (I, R, Z, Y, Y.copy(), f, df, Fg, Fb, True, np.empty((1, N))),
-        "jacobian": (I, R, Z, np.zeros(N), np.zeros(N), 1.0, Fg[0], Fb[0], True, np.empty((N, N))),
-        "outputs": (I, R, Z, Q, Q.copy(), f, df, ddf, Fg, Fb, A.F_const),
+        # sinks that only count their entries (``flexdae.fem.loops``): the type of the
+        # dense and of the sparse calls, without an N x N array
+        "jacobian": (I, R, Z, np.zeros(N), np.zeros(N), 1.0, Fg[0], Fb[0], True, triplet_sink(0)),
+        "scatter": (i, i, i, np.zeros(0), 0, np.zeros(1, np.int64), i, np.zeros(0)),
+        "outputs": (I, R, Z, Q, Q.copy(), f, df, ddf, Fg, Fb, A.F_const, triplet_sink(0)),
         "powers": (I, R, Z, Q, Q.copy(), Fg, Fb),
     }
 

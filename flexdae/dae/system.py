@@ -33,18 +33,25 @@ import numpy as np
 
 from flexdae.dae import equations
 from flexdae.dae.arrays import assemble, evaluate, massless
-from flexdae.errors import InputError
+from flexdae.errors import InputError, SolverError
+from flexdae.fem.loops import dense_sink, triplet_sink
 from flexdae.mbs.model import Model, StateLayout
 
 FORMULATIONS = ("index3", "ggl")
 # "auto": numba when it imports, else plain Python; both run the same source (dae/equations/)
 BACKENDS = ("auto", "numba", "python")
+# above this many coordinates M(q) is kept sparse in the post-processing and the initial
+# values (``System.sparse``): the index-1 systems are solved by SuperLU (scipy), not LAPACK
+SPARSE_COORDINATES = 400
+# the mass matrices of this many output times at most per call of the sparse
+# post-processing (their triplets: 24 bytes a nonzero)
+_SPARSE_OUTPUT_NONZEROS = 4_000_000
 
 
 class StateTerms(NamedTuple):
     """The terms of the equations at one state (``System.terms``)."""
 
-    mass: np.ndarray  # M, (nq, nq)
+    mass: np.ndarray  # M, (nq, nq); a scipy.sparse csc_array where ``System.sparse``
     phi_q: np.ndarray  # Phi_q, (nc, nq)
     applied: np.ndarray  # Q(q, v, t), (nq,)
     gamma: np.ndarray  # (nc,)
@@ -68,9 +75,12 @@ class System:
     arrays : flexdae.dae.arrays.Assembled
     backend_used : dict
         Formulation -> the backend its residual was built with.
+    sparse : bool
+        Whether M(q) is kept sparse (scipy) in ``terms``, ``index1`` and the
+        post-processing: more than ``SPARSE_COORDINATES`` coordinates, unless given.
     """
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, sparse: bool | None = None):
         self.model = model
         self.layout: StateLayout = model.layout()
         index = {b.name: (i, b) for i, b in enumerate(model.bodies)}
@@ -85,6 +95,9 @@ class System:
         ml = [s.start + 3 + np.flatnonzero(massless(b)) for s, b in zip(self.sl, model.bodies)]
         self.massless = np.concatenate([np.zeros(0, int)] + ml).astype(int)
         self.inertial = np.setdiff1d(np.arange(self.nq), self.massless)
+        self.sparse = self.nq > SPARSE_COORDINATES if sparse is None else bool(sparse)
+        self._patterns: dict = {}  # formulation -> SparsePattern
+        self._mass_nonzeros = None  # triplets of M(q) at one time (``_batch``)
 
     # -- backends -------------------------------------------------------------------
     @staticmethod
@@ -153,26 +166,92 @@ class System:
         for ``residual_function``)."""
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         y1, yp1, J1 = np.empty(N), np.empty(N), np.empty((N, N))
-
-        states = [tq for tq in self.arrays.torques if tq[3]]
+        sink = dense_sink(J1)
         nq = self.nq
 
         def jacobian(t, y, yp, res, cj, JJ):
             _, _, Fg, Fb = inputs(t)
             y1[:] = y
             yp1[:] = yp
-            eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, J1)
+            J1.fill(0.0)
+            eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, sink)
             JJ[:, :] = J1
-            for ia, ib, fn, _ in states:  # dM/d(angle), dM/d(rate) by central differences
-                dM_da, dM_dr = _torque_slopes(fn, t, y, ia, ib, nq)
-                for row, sign in ((ia, -1.0), (ib, 1.0)):
-                    if row < 0:
-                        continue
-                    JJ[nq + row, ia] += sign * dM_da
-                    JJ[nq + row, nq + ia] += sign * dM_dr
-                    if ib >= 0:
-                        JJ[nq + row, ib] -= sign * dM_da
-                        JJ[nq + row, nq + ib] -= sign * dM_dr
+            for (i, j), x in _torque_entries(self.arrays.torques, t, y, nq):
+                JJ[i, j] += x
+
+        return jacobian
+
+    def sparse_pattern(self, formulation: str, backend: str = "auto") -> SparsePattern:
+        """The sparsity of dF/dy + cj dF/dy' (``SparsePattern``), computed once per
+        formulation from the order in which ``equations.jacobian`` writes its entries
+        (at one random state: the same entries at every state), without an N x N array."""
+        if formulation in self._patterns:
+            return self._patterns[formulation]
+        used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
+        rng = np.random.default_rng(12345)
+        y, yp = rng.normal(size=N), rng.normal(size=N)
+        _, _, Fg, Fb = inputs(0.0)
+        Fb = Fb[0].copy()
+        for k, _fn, body_frame in self.arrays.loads:  # every body-frame load on: its entries
+            if body_frame:
+                Fb[k] = 1.0 + 1.0j
+        counter = triplet_sink(0)
+        eq.jacobian(I, R, Z, y, yp, 1.0, Fg[0], Fb, ggl, counter)
+        n = int(counter[4][0])
+        sink = triplet_sink(n)
+        eq.jacobian(I, R, Z, y, yp, 1.0, Fg[0], Fb, ggl, sink)
+        rows, cols = sink[1], sink[2]
+        # the applied torques' entries (Python callables: added after the compiled part)
+        extra = [ij for ij, _ in _torque_entries(self.arrays.torques, 0.0, y, self.nq, True)]
+        diag = np.arange(N)
+        allr = np.concatenate([rows, diag, np.array([i for i, _ in extra], dtype=np.int64)])
+        allc = np.concatenate([cols, diag, np.array([j for _, j in extra], dtype=np.int64)])
+        keys, slot = np.unique(allc * N + allr, return_inverse=True)
+        indices = (keys % N).astype(np.int32)
+        indptr = np.zeros(N + 1, dtype=np.int64)
+        np.add.at(indptr, keys // N + 1, 1)
+        indptr = np.cumsum(indptr).astype(np.int32)
+        pattern = SparsePattern(
+            N=N,
+            indptr=indptr,
+            indices=indices,
+            slot=slot[:n].astype(np.int64),
+            extra=dict(zip(extra, slot[n + N :].tolist())),
+            triplets=n,
+        )
+        self._patterns[formulation] = pattern
+        return pattern
+
+    def sparse_jacobian_function(self, formulation: str, backend: str = "auto"):
+        """``jac(t, y, yp, res, cj, data)``: dF/dy + cj dF/dy' as the CSC data (nnz,) of
+        ``sparse_pattern`` (what IDA's sparse linear solver takes), assembled from the
+        triplets of ``equations.jacobian`` straight onto the pattern (no N x N array)."""
+        used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
+        pattern = self.sparse_pattern(formulation, used)
+        y1, yp1 = np.empty(N), np.empty(N)
+        sink = triplet_sink(pattern.triplets)
+        indptr = pattern.indptr.astype(np.int64)
+        indices = pattern.indices.astype(np.int64)
+        data = np.empty(indices.size)
+        nq, torques, extra = self.nq, self.arrays.torques, pattern.extra
+
+        def jacobian(t, y, yp, res, cj, JJ):
+            _, _, Fg, Fb = inputs(t)
+            y1[:] = y
+            yp1[:] = yp
+            sink[4][0] = 0
+            eq.jacobian(I, R, Z, y1, yp1, float(cj), Fg[0], Fb[0], ggl, sink)
+            missed = eq.scatter(
+                pattern.slot, sink[1], sink[2], sink[3], sink[4][0], indptr, indices, data
+            )
+            if missed:
+                raise SolverError(
+                    f"sparse Jacobian: {missed} entries outside the pattern computed for "
+                    f"this model ({formulation}); use linsolver='dense'"
+                )
+            for ij, x in _torque_entries(torques, t, y, nq):
+                data[extra[ij]] += x
+            JJ[:] = data
 
         return jacobian
 
@@ -186,14 +265,51 @@ class System:
 
     # -- single states (initial values) ---------------------------------------------------
     def _batch(self, t, Q, V, backend="auto"):
+        """The equations' post-processed quantities at the times t and states Q, V (T, nq):
+        M (T, nq, nq), or where ``sparse`` a list of T scipy csc_arrays, Phi_q, Q, gamma,
+        Phi, Phi_q v + Phi_t, strain, potential, tensions, kinetic (``equations.outputs``)."""
         eq = self.equations(backend)
         A = self.arrays
         t = np.atleast_1d(np.asarray(t, float))
+        T, nq = Q.shape[0], self.nq
         f, df, ddf, Fg, Fb = A.inputs(t)
-        out = eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const)
+        if self.sparse:
+            n = self._mass_triplets(eq)
+            SM = triplet_sink(T * n)
+        else:
+            Mbuf = np.zeros((T, nq, nq))
+            SM = dense_sink(Mbuf.reshape(T * nq, nq))
+        kin, *out = eq.outputs(A.I, A.R, A.Z, Q, V, f, df, ddf, Fg, Fb, A.F_const, SM)
+        if self.sparse:
+            import scipy.sparse as sp
+
+            rows, cols, vals = SM[1], SM[2], SM[3]
+            M = [
+                sp.csc_array(
+                    (
+                        vals[k * n : (k + 1) * n],
+                        (rows[k * n : (k + 1) * n] - k * nq, cols[k * n : (k + 1) * n]),
+                    ),
+                    shape=(nq, nq),
+                )
+                for k in range(T)
+            ]
+        else:
+            M = Mbuf
         if A.torques:
-            out = (*out[:2], out[2] + self.torque_forces(t, Q, V)[0], *out[3:])
-        return out
+            out[1] = out[1] + self.torque_forces(t, Q, V)[0]
+        return (M, *out, kin)
+
+    def _mass_triplets(self, eq) -> int:
+        """How many triplets ``equations.outputs`` writes for M(q) at one time."""
+        if self._mass_nonzeros is None:
+            A = self.arrays
+            Q = np.zeros((1, self.nq))
+            f, df, ddf, Fg, Fb = A.inputs(np.zeros(1))
+            counter = triplet_sink(0)
+            eq.outputs(A.I, A.R, A.Z, Q, Q.copy(), f, df, ddf, Fg, Fb, A.F_const, counter)
+            self._mass_nonzeros = int(counter[4][0])
+        return self._mass_nonzeros
 
     def torque_forces(self, t, Q, V) -> tuple[np.ndarray, np.ndarray]:
         """The generalized forces (T, nq) of the applied torques at the times t (T,) and
@@ -253,8 +369,11 @@ class System:
         A = self.arrays
         q = np.ascontiguousarray(q, dtype=float)
         zero = np.zeros_like(q)
-        Jx, _ = equations.body_jacobians(A.I, A.R, A.Z, q, zero, zero)
-        equations.add_nl_tangents(Jx, A.I, A.R, q)
+        Jx = np.zeros((self.nq, self.nq))
+        equations.body_jacobians(
+            dense_sink(Jx), dense_sink(np.zeros((self.nq, self.nq))), A.I, A.R, A.Z, q, zero, zero
+        )
+        equations.add_nl_tangents(dense_sink(Jx), A.I, A.R, q)
         Kt = np.zeros((self.nq, self.nq))
         for name in self.layout.bodies:
             f = self.layout.elastic_coordinates(name)
@@ -271,12 +390,15 @@ class System:
         """
         st = self.terms(t, q, v)
         k = self.inertial
-        sol = _index1_solve(
-            st.mass[None][:, k][:, :, k],
-            st.phi_q[None][:, :, k],
-            st.applied[None][:, k],
-            st.gamma[None],
-        )
+        if self.sparse:
+            sol = _KKT(st.mass, st.phi_q, k).solve(st.applied[k], st.gamma)[None]
+        else:
+            sol = _index1_solve(
+                st.mass[None][:, k][:, :, k],
+                st.phi_q[None][:, :, k],
+                st.applied[None][:, k],
+                st.gamma[None],
+            )
         a = np.zeros(self.nq)
         a[k] = sol[0, : k.size]
         if self.massless.size:
@@ -291,7 +413,7 @@ class System:
         out = np.zeros(self.nq)
         Jq, Jv = np.zeros((self.nq, self.nq)), np.zeros((self.nq, self.nq))
         q, v = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float)
-        equations.massless_rows(A.I, A.R, q, v, out, (Jq, Jv))
+        equations.massless_rows(A.I, A.R, q, v, out, True, dense_sink(Jq), dense_sink(Jv))
         return out, Jq, Jv
 
     def _massless_accelerations(self, q, v, a):
@@ -321,35 +443,71 @@ class System:
         given), ``kinetic``, ``strain``, ``potential`` (T,) [J].
         """
         Q, V = _owned(Q), _owned(V)
-        M, P, Fq, gamma, phi, pv, strain, pot, _ = self._batch(t, Q, V, backend)
+        if self.sparse:
+            return self._outputs_sparse(t, Q, V, project_velocities, backend)
+        M, P, Fq, gamma, phi, pv, strain, pot, _, kin = self._batch(t, Q, V, backend)
         n = self.nq
         drift_velocity = np.abs(pv).max(axis=1, initial=0.0)
         if project_velocities:
-            if self.massless.size:
-                raise InputError(
-                    "velocity projection (index-3 results) with coordinates without "
-                    "inertia is not supported; use formulation='ggl'"
-                )
+            self._check_projection()
             dv = _index1_solve(M, P, np.zeros_like(Q), -pv)[:, :n]
             V = V + dv
-            M, P, Fq, gamma, phi, pv, strain, pot, _ = self._batch(t, Q, V, backend)
+            M, P, Fq, gamma, phi, pv, strain, pot, _, kin = self._batch(t, Q, V, backend)
         k = self.inertial
         sol = _index1_solve(M[:, k][:, :, k], P[:, :, k], Fq[:, k], gamma)
         a = np.zeros((Q.shape[0], n))
         a[:, k] = sol[:, : k.size]
-        if self.massless.size and Q.shape[0] > 1:
+        self._massless_rates(t, V, a)
+        return _outputs_dict(V, a, sol[:, k.size :], phi, drift_velocity, kin, strain, pot)
+
+    def _check_projection(self):
+        if self.massless.size:
+            raise InputError(
+                "velocity projection (index-3 results) with coordinates without "
+                "inertia is not supported; use formulation='ggl'"
+            )
+
+    def _massless_rates(self, t, V, a):
+        if self.massless.size and V.shape[0] > 1:
             # no inertia, no index-1 equation: the rate of the output velocities
             a[:, self.massless] = np.gradient(V[:, self.massless], np.asarray(t, float), axis=0)
-        return {
-            "v": V,
-            "a": a,
-            "lam": sol[:, k.size :],
-            "drift_position": np.abs(phi).max(axis=1, initial=0.0),
-            "drift_velocity": drift_velocity,
-            "kinetic": 0.5 * np.einsum("ti,tij,tj->t", V, M, V),
-            "strain": strain,
-            "potential": pot,
-        }
+
+    def _outputs_sparse(self, t, Q, V, project_velocities, backend):
+        """``outputs_many`` with the sparse M of each time (``sparse``): the index-1
+        systems [[M, Phi_q^T], [Phi_q, 0]] factorised by SuperLU once per time (the
+        projection and the accelerations share it), the kinetic energy 1/2 v.M v from
+        the bodies' products; in chunks that bound the mass matrices' triplets."""
+        t = np.atleast_1d(np.asarray(t, float))
+        T, n, k = Q.shape[0], self.nq, self.inertial
+        chunk = max(
+            1, _SPARSE_OUTPUT_NONZEROS // max(1, self._mass_triplets(self.equations(backend)))
+        )
+        V = V.copy()
+        a = np.zeros((T, n))
+        lam = np.empty((T, self.nc))
+        phi_all, pv_all = np.empty((T, self.nc)), np.empty((T, self.nc))
+        kin_all, strain_all, pot_all = np.empty(T), np.empty(T), np.empty(T)
+        if project_velocities:
+            self._check_projection()
+        for c0 in range(0, T, chunk):
+            c = slice(c0, min(T, c0 + chunk))
+            Qc, Vc = Q[c], V[c]
+            M, P, Fq, gamma, phi, pv, strain, pot, _, kin = self._batch(t[c], Qc, Vc, backend)
+            pv_all[c] = pv
+            kkt = [_KKT(M[i], P[i], k) for i in range(len(M))]
+            if project_velocities:  # k: every coordinate (no massless ones)
+                for i, K in enumerate(kkt):
+                    Vc[i] += K.solve(np.zeros(n), -pv[i])[:n]
+                V[c] = Vc
+                M, P, Fq, gamma, phi, _, strain, pot, _, kin = self._batch(t[c], Qc, Vc, backend)
+            for i, K in enumerate(kkt):
+                sol = K.solve(Fq[i, k], gamma[i])
+                a[c0 + i, k] = sol[: k.size]
+                lam[c0 + i] = sol[k.size :]
+            phi_all[c], kin_all[c], strain_all[c], pot_all[c] = phi, kin, strain, pot
+        self._massless_rates(t, V, a)
+        drift_velocity = np.abs(pv_all).max(axis=1, initial=0.0)
+        return _outputs_dict(V, a, lam, phi_all, drift_velocity, kin_all, strain_all, pot_all)
 
     def powers_many(self, t, Q, V, backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
         """Power of the applied forces without a potential and of the elastic damping,
@@ -369,6 +527,82 @@ class System:
         Q, V = np.asarray(q, float)[None], np.asarray(v, float)[None]
         o = self.outputs_many(np.zeros(1), Q, V, backend="python")
         return {k: float(o[k][0]) for k in ("kinetic", "strain", "potential")}
+
+
+class SparsePattern(NamedTuple):
+    """The CSC sparsity of a DAE Jacobian (``System.sparse_pattern``).
+
+    ``indptr`` (N + 1,), ``indices`` (nnz,) int32 as IDA's sparse matrix takes them;
+    ``slot`` (triplets,): where each triplet of ``equations.jacobian`` adds, in its
+    order; ``extra``: the data position of each applied torque's entry (row, col)."""
+
+    N: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    slot: np.ndarray
+    extra: dict
+    triplets: int
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.size)
+
+    def matrix(self, data=None):
+        """The pattern (ones), or ``data`` on it, as a scipy csc_matrix (N, N)."""
+        import scipy.sparse as sp
+
+        values = np.ones(self.nnz) if data is None else data
+        return sp.csc_matrix((values, self.indices, self.indptr), shape=(self.N, self.N))
+
+
+class _KKT:
+    """[[M_kk, Phi_q,k^T], [Phi_q,k, 0]] of one state, factorised once by SuperLU (scipy),
+    for a sparse M (nq, nq) and Phi_q (nc, nq), k the coordinates kept (the inertial)."""
+
+    def __init__(self, M, P, k):
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        Mk = sp.csc_array(M)[k][:, k]
+        Pk = sp.csr_array(np.asarray(P)[:, k])
+        A = sp.block_array([[Mk, Pk.T], [Pk, None]], format="csc")
+        self.lu = spla.splu(A)
+
+    def solve(self, F, g) -> np.ndarray:
+        return self.lu.solve(np.concatenate([F, g]))
+
+
+def _outputs_dict(V, a, lam, phi, drift_velocity, kinetic, strain, pot) -> dict:
+    return {
+        "v": V,
+        "a": a,
+        "lam": lam,
+        "drift_position": np.abs(phi).max(axis=1, initial=0.0),
+        "drift_velocity": drift_velocity,
+        "kinetic": kinetic,
+        "strain": strain,
+        "potential": pot,
+    }
+
+
+def _torque_entries(torques, t, y, nq, pattern=False):
+    """The Jacobian entries ((row, col), value) of the state-dependent applied torques:
+    dM/d(angle), dM/d(rate) by central differences (``pattern``: the entries with
+    value 0, without calling the torques)."""
+    out = []
+    for ia, ib, fn, state in torques:
+        if not state:
+            continue
+        dM_da, dM_dr = (0.0, 0.0) if pattern else _torque_slopes(fn, t, y, ia, ib, nq)
+        for row, sign in ((ia, -1.0), (ib, 1.0)):
+            if row < 0:
+                continue
+            out.append(((nq + row, ia), sign * dM_da))
+            out.append(((nq + row, nq + ia), sign * dM_dr))
+            if ib >= 0:
+                out.append(((nq + row, ib), -sign * dM_da))
+                out.append(((nq + row, nq + ib), -sign * dM_dr))
+    return out
 
 
 def _torque(fn, state: bool, t: float, y, ia: int, ib: int, nq: int) -> float:

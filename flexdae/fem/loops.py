@@ -1,4 +1,4 @@
-"""Small dense and banded matrix products written as loops.
+"""Small dense and sparse matrix products written as loops, and the matrix sinks.
 
 They serve the equations of motion (``flexdae.dae.equations``) and the beam
 elements (``flexdae.fem.beam_vk``, ``beam_exact``): numba compiles them with
@@ -11,29 +11,69 @@ from __future__ import annotations
 import numpy as np
 
 
-def band(i, m, bw):
-    """The columns j of row i that a matrix of half-bandwidth bw can hold: range(lo, hi).
-
-    A body's G, M_ff, K and D (field B_BW) are banded for nodal coordinates (the
-    element couplings: bw = 5 for u, v, r per node) and dense for modes (bw = m - 1,
-    the same loops): their products cost O(m bw), so a nodal body's residual grows
-    linearly with its mesh."""
-    lo = i - bw
-    hi = i + bw + 1
-    return max(lo, 0), min(hi, m)
-
-
-def band_matvec(A, x, bw, transpose=False):
-    """A x (or A^T x) for a square A (m, m) of half-bandwidth bw."""
+def csr_matvec(ptr, cols, vals, x, transpose=False):
+    """A x (or A^T x) for a square A (m, m) in compressed rows: row pointer ptr (m + 1,),
+    columns cols and values vals (nnz,). A body's G, M_ff, K and D are stored so
+    (``flexdae.dae.equations.fields.body_pattern``): their products cost O(nnz), so a
+    nodal body's equations grow linearly with its mesh."""
     m = x.size
     out = np.zeros(m)
     for i in range(m):
-        lo, hi = band(i, m, bw)
-        acc = 0.0
-        for j in range(lo, hi):
-            acc += (A[j, i] if transpose else A[i, j]) * x[j]
-        out[i] = acc
+        if transpose:
+            xi = x[i]
+            for k in range(ptr[i], ptr[i + 1]):
+                out[cols[k]] += vals[k] * xi
+        else:
+            acc = 0.0
+            for k in range(ptr[i], ptr[i + 1]):
+                acc += vals[k] * x[cols[k]]
+            out[i] = acc
     return out
+
+
+# -- matrix sinks --------------------------------------------------------------------------
+# The Jacobian's terms are written through a sink, a tuple (D, rows, cols, vals, count, r0,
+# c0, scale): with D of shape (n, n) an entry (i, j) adds scale x to D[r0 + i, c0 + j];
+# with D empty (0, 0) it is appended as a triplet (r0 + i, c0 + j, scale x) to rows, cols,
+# vals (count[0] the triplets written; past the arrays' size only counted). One source
+# writes both the dense Jacobian and the sparse one, entry by entry.
+def dense_sink(D):
+    """A sink that adds into the dense matrix D."""
+    e = np.zeros(0, dtype=np.int64)
+    return (D, e, e.copy(), np.zeros(0), np.zeros(1, dtype=np.int64), 0, 0, 1.0)
+
+
+def triplet_sink(capacity):
+    """A sink that records up to ``capacity`` triplets (0: only counts them)."""
+    return (
+        np.zeros((0, 0)),
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity),
+        np.zeros(1, dtype=np.int64),
+        0,
+        0,
+        1.0,
+    )
+
+
+def shifted(S, r0, c0, scale):
+    """The sink S with its entries moved by (r0, c0) and multiplied by scale."""
+    return (S[0], S[1], S[2], S[3], S[4], S[5] + r0, S[6] + c0, S[7] * scale)
+
+
+def put(S, i, j, x):
+    """Entry (i, j) += x of the sink S."""
+    D, rows, cols, vals, count, r0, c0, scale = S
+    if D.shape[0] > 0:
+        D[r0 + i, c0 + j] += scale * x
+    else:
+        k = count[0]
+        if k < rows.size:
+            rows[k] = r0 + i
+            cols[k] = c0 + j
+            vals[k] = scale * x
+        count[0] = k + 1
 
 
 def matvec(A, x):

@@ -1193,9 +1193,10 @@ def _project(A, Psi) -> np.ndarray:
 
 def _banded_order(p) -> np.ndarray:
     """The free DOFs of a structure's "Nodal" set in reverse Cuthill-McKee order of the
-    graph of K and M: the body's matrices get a narrow band, which the DAE applies in
-    O(m x band) (``dae.equations.band``; a strip of 1287 DOFs: half-bandwidth 1285
-    in the structure's own order, 37 in this one). Beams keep their node order."""
+    graph of K and M: the body's matrices get a narrow band (a strip of 1287 DOFs:
+    half-bandwidth 1285 in the structure's own order, 37 in this one), and its
+    coordinates neighbours in the state (the DAE stores the matrices by their nonzeros,
+    ``dae.arrays.body_pattern``, in any order). Beams keep their node order."""
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
     graph = sp.csr_array(abs(sp.csr_array(p.K)) + abs(sp.csr_array(p.M)))

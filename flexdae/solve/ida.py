@@ -209,6 +209,10 @@ EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
 EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any small-strain shape
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
+# linsolver "auto": the sparse solver above this many variables, for a Jacobian with at
+# most this fraction of its entries nonzero (``_auto_linsolver``; docs/mesh/sparse.md)
+AUTO_SPARSE_SIZE = 600
+AUTO_SPARSE_DENSITY = 0.05
 JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
@@ -666,7 +670,7 @@ def simulate(
     N = L.size(formulation)
     where = _where_outputs_go(system, formulation, t_out.size, opts, save, resume, t0)
     if opts["linsolver"] == "auto":
-        opts["linsolver"] = "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
+        opts["linsolver"] = _auto_linsolver(system, formulation, N)
     y0 = np.zeros(N)
     yp0 = np.zeros(N)
     y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
@@ -685,7 +689,10 @@ def simulate(
     counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
     residual = system.residual_function(formulation, backend)
-    jac_fn = system.jacobian_function(formulation, backend)
+    # the analytic Jacobian: CSC data on the model's pattern for the sparse solver (no
+    # N x N array), dense otherwise
+    make_jac = system.sparse_jacobian_function if opts["linsolver"] == "sparse" else None
+    jac_fn = (make_jac or system.jacobian_function)(formulation, backend)
     watch = _Watch(system, t_out, divergence_bound, progress)
 
     def res(t, y, yp, out):
@@ -735,14 +742,6 @@ def simulate(
     if opts["linsolver"] == "sparse" or jacobian == "dq":
         pattern = sparsity_pattern(system, formulation)
         nnz = pattern.nnz
-    if opts["linsolver"] == "sparse" and jacobian == "analytic":
-        rows, cols = pattern.indices, np.repeat(np.arange(N), np.diff(pattern.indptr))
-        dense = np.empty((N, N))
-
-        def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
-            if jac_dense(t, y, yp, r, cj, dense):
-                JJ[:] = dense[rows, cols]
-
     with warnings.catch_warnings():
         # sksundae warns that its DQ routine yields to jacfn when both a
         # sparsity pattern (for the sparse solver) and jacfn are given: intended.
@@ -1380,20 +1379,21 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
 
 
 def sparsity_pattern(system: System, formulation: str):
-    """CSC sparsity of dF/dy + cj dF/dy': union of nonzeros at three random states."""
-    import scipy.sparse as sp
+    """CSC sparsity of dF/dy + cj dF/dy' (``System.sparse_pattern``: the entries the
+    analytic Jacobian writes, and the diagonal), as a scipy csc_matrix of ones."""
+    return system.sparse_pattern(formulation).matrix()
 
-    N = system.layout.size(formulation)
-    jacobian = system.make_jacobian(formulation)
-    rng = np.random.default_rng(12345)
-    nz = np.zeros((N, N), dtype=bool)
-    J = np.empty((N, N))
-    for _ in range(3):
-        y, yp = rng.normal(size=N), rng.normal(size=N)
-        jacobian(0.1 * rng.random(), y, yp, np.zeros(N), 1.0 + rng.random(), J)
-        nz |= J != 0
-    nz |= np.eye(N, dtype=bool)
-    return sp.csc_matrix(nz.astype(float))
+
+def _auto_linsolver(system: System, formulation: str, N: int) -> str:
+    """linsolver "auto": SuperLU_MT on the sparse Jacobian above ``AUTO_SPARSE_SIZE``
+    DAE variables when at most ``AUTO_SPARSE_DENSITY`` of its entries are nonzero (a
+    mesh body in nodal coordinates), else LAPACK's dense LU above ``AUTO_LAPACK_SIZE``,
+    SUNDIALS' own below."""
+    if N > AUTO_SPARSE_SIZE and system.sparse_pattern(formulation).nnz <= (
+        AUTO_SPARSE_DENSITY * N * N
+    ):
+        return "sparse"
+    return "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
 
 
 _CHUNK = 2000  # output times per batched post-processing call

@@ -112,5 +112,5 @@ def cr_element(de, le, ke, tangent):
 
 
 # -- coordinates without inertia ---------------------------------------------------------
-def massless_rows(I, R, q, v, out, jac):
+def massless_rows(I, R, q, v, out, derivative, Sq, Sv):
     return None

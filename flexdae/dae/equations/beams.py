@@ -25,11 +25,13 @@ from flexdae.dae.equations.fields import (
     V_POINTWISE,
     V_PSI,
     V_SEL,
+    body_pattern,
     ivec,
     rvec,
     sizes,
 )
 from flexdae.fem.beam_energy import nl_projected, nl_projected_rate, nl_projected_tangent
+from flexdae.fem.loops import put
 
 
 def nl_data(I, R, i):
@@ -88,15 +90,17 @@ def add_nl_forces(F, I, R, q):
 
 
 def add_nl_tangents(Jx, I, R, q):
-    """Jx (nq, nq) += d f_nl / dq of every beam energy."""
+    """d f_nl / dq of every beam energy into the sink Jx (``flexdae.fem.loops.put``), over
+    its body's pattern (``fields.body_pattern``: it holds the element couplings)."""
     qs, ms = ivec(I, B_QS), ivec(I, B_M)
     for i in range(sizes(I)[7]):
         b = ivec(I, V_BODY)[i]
         s, m = qs[b], ms[b]
         Kt = nl_tangent(I, R, i, q[s + 3 : s + 3 + m])
+        ptr, cols = body_pattern(I, b)
         for j in range(m):
-            for k in range(m):
-                Jx[s + 3 + j, s + 3 + k] += Kt[j, k]
+            for k in range(ptr[j], ptr[j + 1]):
+                put(Jx, s + 3 + j, s + 3 + cols[k], Kt[j, cols[k]])
 
 
 def nl_energy(I, R, q):

@@ -8,7 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from flexdae.dae.equations.fields import CRD, L_D, ivec, rvec, sizes
-from flexdae.dae.equations.kinematics import add_generalized, point_djv_row, point_jacobian_row
+from flexdae.dae.equations.kinematics import (
+    add_generalized,
+    point_djv_row,
+    point_jacobian_row,
+    point_support,
+)
 
 
 def L_matrix(I, R):
@@ -29,37 +34,66 @@ def primitives(I, q, r):
     return p
 
 
-def constraint_jacobian(I, R, Z, nq, e, sp):
-    """Phi_q = L J_p, (nc, nq)."""
+def _entries(I, R, Z, nq, v, e, sp, ev, djv):
+    """The entries (row, column, value) of Phi_q = L J_p (djv False) or of d(Phi_q v)/dq =
+    L d(J_p v)/dq (djv True; the coordinates' rates do not depend on q) over the points'
+    supports (``point_support``): (n,) ints, ints, floats; repeated entries add up."""
     nc, npt, ncrd = sizes(I)[1], sizes(I)[3], sizes(I)[4]
     L = L_matrix(I, R)
     crd = ivec(I, CRD)
-    P = np.zeros((nc, nq))
+    n = 0
     for k in range(npt):
-        J = point_jacobian_row(I, Z, nq, e, sp, k)
+        nk = point_support(I, Z, k).size
+        for i in range(nc):
+            if L[i, 2 * k] != 0 or L[i, 2 * k + 1] != 0:
+                n += nk
+    if not djv:
+        for j in range(ncrd):
+            for i in range(nc):
+                if L[i, 2 * npt + j] != 0:
+                    n += 1
+    rows = np.empty(n, dtype=np.int64)
+    cols = np.empty(n, dtype=np.int64)
+    vals = np.empty(n)
+    n = 0
+    for k in range(npt):
+        sup = point_support(I, Z, k)
+        if djv:
+            J = point_djv_row(I, Z, nq, v, e, sp, ev, k)
+        else:
+            J = point_jacobian_row(I, Z, nq, e, sp, k)
         for i in range(nc):
             lx, ly = L[i, 2 * k], L[i, 2 * k + 1]
             if lx != 0 or ly != 0:
-                for c in range(nq):
-                    P[i, c] += lx * J[c].real + ly * J[c].imag
-    for j in range(ncrd):
-        for i in range(nc):
-            P[i, crd[j]] += L[i, 2 * npt + j]
-    return P
+                for c in sup:
+                    rows[n], cols[n] = i, c
+                    vals[n] = lx * J[c].real + ly * J[c].imag
+                    n += 1
+    if not djv:
+        for j in range(ncrd):
+            for i in range(nc):
+                if L[i, 2 * npt + j] != 0:
+                    rows[n], cols[n], vals[n] = i, crd[j], L[i, 2 * npt + j]
+                    n += 1
+    return rows, cols, vals
 
 
-def constraint_djv(I, R, Z, nq, v, e, sp, ev):
-    """d(Phi_q v)/dq = L d(J_p v)/dq, (nc, nq) (the coordinates' rates do not depend on q)."""
-    nc, npt = sizes(I)[1], sizes(I)[3]
-    L = L_matrix(I, R)
-    P = np.zeros((nc, nq))
-    for k in range(npt):
-        D = point_djv_row(I, Z, nq, v, e, sp, ev, k)
-        for i in range(nc):
-            lx, ly = L[i, 2 * k], L[i, 2 * k + 1]
-            if lx != 0 or ly != 0:
-                for c in range(nq):
-                    P[i, c] += lx * D[c].real + ly * D[c].imag
+def constraint_entries(I, R, Z, nq, e, sp):
+    """Phi_q = L J_p as entries (row, column, value), (n,) each (``_entries``)."""
+    return _entries(I, R, Z, nq, np.zeros(0), e, sp, sp, False)
+
+
+def constraint_djv_entries(I, R, Z, nq, v, e, sp, ev):
+    """d(Phi_q v)/dq = L d(J_p v)/dq as entries (row, column, value) (``_entries``)."""
+    return _entries(I, R, Z, nq, v, e, sp, ev, True)
+
+
+def constraint_jacobian(I, R, Z, nq, e, sp):
+    """Phi_q = L J_p, (nc, nq)."""
+    rows, cols, vals = constraint_entries(I, R, Z, nq, e, sp)
+    P = np.zeros((sizes(I)[1], nq))
+    for n in range(rows.size):
+        P[rows[n], cols[n]] += vals[n]
     return P
 
 

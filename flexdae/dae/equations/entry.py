@@ -27,27 +27,30 @@ from flexdae.dae.equations.beams import add_nl_forces, add_nl_tangents, nl_energ
 from flexdae.dae.equations.constraints import (
     L_matrix,
     add_constraint_forces,
-    constraint_djv,
+    constraint_djv_entries,
+    constraint_entries,
     constraint_jacobian,
     primitives,
     split_weights,
 )
 from flexdae.dae.equations.fields import (
-    B_BW,
+    B_FOFF,
     B_M,
     B_QS,
     C_C,
+    F_MASSLESS,
     M_D,
     P_B,
-    body_matrix,
+    body_pattern,
+    body_values,
     ivec,
     rvec,
     sizes,
 )
 from flexdae.dae.equations.inertia import (
+    add_body_mass,
     body_forces,
     body_jacobians,
-    body_mass,
     mass_times,
     strain_energy,
 )
@@ -56,6 +59,7 @@ from flexdae.dae.equations.kinematics import (
     add_point_hessian,
     frames,
     point_jacobian_row,
+    point_support,
     points,
 )
 from flexdae.dae.equations.massless import massless_rows
@@ -71,7 +75,7 @@ from flexdae.dae.equations.torsion import (
     torsion_damping_power,
     torsion_potential,
 )
-from flexdae.fem.loops import band_matvec, matvec
+from flexdae.fem.loops import csr_matvec, matvec, put, shifted, triplet_sink
 
 
 def potential(I, R, Z, q, r, Fpot):
@@ -111,9 +115,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
     nq, nc = sizes(I)[0], sizes(I)[1]
     cc = rvec(I, R, C_C)
     L = L_matrix(I, R)
-    # the residual needs no derivatives of the massless rows: empty arrays, sliced as the
-    # Jacobian's views are (one compiled specialisation of massless_rows for both)
-    no_jac = np.zeros((1, 1))[:0, :0]
+    no_jac = triplet_sink(0)  # the residual needs no derivatives of the massless rows
     for t in range(Y.shape[0]):
         q, v = Y[t, :nq], Y[t, nq : 2 * nq]
         lam = Y[t, 2 * nq : 2 * nq + nc]
@@ -127,7 +129,7 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
         for i in range(nq):
             out[t, i] = YP[t, i] - v[i]
             out[t, nq + i] = Ma[i] + g[i] - F[i]
-        massless_rows(I, R, q, v, out[t], (no_jac, no_jac))
+        massless_rows(I, R, q, v, out[t], False, no_jac, no_jac)
         for i in range(nc):
             out[t, 2 * nq + i] = phi[i] - cc[i] - f[t, i]
         if ggl:
@@ -140,19 +142,26 @@ def residual(I, R, Z, Y, YP, f, df, Fg, Fb, ggl, out):
                 out[t, 2 * nq + nc + i] = pv[i] - df[t, i]
 
 
-def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
-    """dF/dy + cj dF/dy' at one state y, yp (N,) into JJ (N, N); Fg, Fb (npt,)."""
+def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, S):
+    """dF/dy + cj dF/dy' at one state y, yp (N,) into the sink S (``flexdae.fem.loops``:
+    a dense (N, N) matrix, zeroed by the caller, or triplets); Fg, Fb (npt,).
+
+    The entries are written in an order fixed by the model (its bodies' patterns, the
+    points' supports), whatever the state, except that springs of zero length and
+    zero body-frame loads leave theirs out: a sparse caller maps the triplets onto its
+    pattern once (``flexdae.dae.system``)."""
     nq, nc, npt = sizes(I)[0], sizes(I)[1], sizes(I)[3]
     q, v, a = y[:nq], y[nq : 2 * nq], yp[nq : 2 * nq]
     e = frames(I, q)
     r, sp, ev, rv = points(I, Z, q, v, e)
-    Jx, Jv = body_jacobians(I, R, Z, q, v, a)  # d(M a - Q_body)/dq, d(-Q_body)/dv
-    add_nl_tangents(Jx, I, R, q)
-    M = body_mass(I, R, Z, q)
+    # the dynamic rows: d(M a - Q_body)/dq, d(-Q_body)/dv, cj M; minus d(applied)/dq, /dv
+    Sx, Sv = shifted(S, nq, 0, 1.0), shifted(S, nq, nq, 1.0)
+    Hq, Hv = shifted(S, nq, 0, -1.0), shifted(S, nq, nq, -1.0)
+    body_jacobians(Sx, Sv, I, R, Z, q, v, a)
+    add_nl_tangents(Sx, I, R, q)
+    add_body_mass(shifted(S, nq, nq, cj), I, R, Z, q)
     # applied forces: d(J^T W)/dq at fixed W; body-frame forces' dW/dtheta; springs
-    # (their chain rule); torsion springs. Hq, Hv hold d(applied)/d.
-    Hq = np.zeros((nq, nq))
-    Hv = np.zeros((nq, nq))
+    # (their chain rule); torsion springs
     W, tension = point_forces(I, R, Z, e, r, rv, Fg, Fb)
     add_point_hessian(Hq, I, Z, e, sp, W)
     pb, qs = ivec(I, P_B), ivec(I, B_QS)
@@ -161,44 +170,73 @@ def jacobian(I, R, Z, y, yp, cj, Fg, Fb, ggl, JJ):
             J = point_jacobian_row(I, Z, nq, e, sp, k)
             dW = 1j * e[pb[k]] * Fb[k]  # d(A F_b)/dtheta
             col = qs[pb[k]] + 2
-            for row in range(nq):
-                Hq[row, col] += (np.conj(J[row]) * dW).real
+            for row in point_support(I, Z, k):
+                put(Hq, row, col, (np.conj(J[row]) * dW).real)
     add_spring_jacobians(Hq, Hv, I, R, Z, nq, v, e, sp, ev, r, rv)
     add_torsion_jacobians(Hq, Hv, I, R)
     Wl, wl = split_weights(I, R, y[2 * nq : 2 * nq + nc])
-    add_point_hessian(Jx, I, Z, e, sp, Wl)  # d(Phi_q^T lam)/dq
-    P = constraint_jacobian(I, R, Z, nq, e, sp)
-    JJ[:, :] = 0.0
-    for i in range(nq):
-        JJ[i, i] = cj
-        JJ[i, nq + i] = -1.0
-        for j in range(nq):
-            JJ[nq + i, j] = Jx[i, j] - Hq[i, j]
-            JJ[nq + i, nq + j] = Jv[i, j] - Hv[i, j] + cj * M[i, j]
-        for j in range(nc):
-            JJ[nq + i, 2 * nq + j] = P[j, i]
-            JJ[2 * nq + j, i] = P[j, i]
-    # coordinates without inertia: their rows' derivatives replace those of q' = v (over
-    # the body's columns; the rest of those kinematic rows is zero)
-    massless_rows(I, R, q, v, np.zeros(nq), (JJ[:nq, :nq], JJ[:nq, nq : 2 * nq]))
+    add_point_hessian(Sx, I, Z, e, sp, Wl)  # d(Phi_q^T lam)/dq
+    rows, cols, vals = constraint_entries(I, R, Z, nq, e, sp)
+    for n in range(rows.size):
+        put(S, nq + cols[n], 2 * nq + rows[n], vals[n])  # Phi_q^T
+        put(S, 2 * nq + rows[n], cols[n], vals[n])  # Phi_q
+    # the kinematic rows q' - v; coordinates without inertia take their velocity-level
+    # rows' derivatives instead (over the body's columns)
+    qs, ms, foff, ml = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF), ivec(I, F_MASSLESS)
+    for b in range(qs.size):
+        for i in range(qs[b], qs[b] + 3 + ms[b]):
+            if i < qs[b] + 3 or not ml[foff[b] + i - qs[b] - 3]:
+                put(S, i, i, cj)
+                put(S, i, nq + i, -1.0)
+    massless_rows(I, R, q, v, np.zeros(nq), True, S, shifted(S, 0, nq, 1.0))
     if ggl:
         Wm, wm = split_weights(I, R, y[2 * nq + nc : 2 * nq + 2 * nc])
-        Hm = np.zeros((nq, nq))
-        add_point_hessian(Hm, I, Z, e, sp, Wm)
-        Dp = constraint_djv(I, R, Z, nq, v, e, sp, ev)
-        for i in range(nq):
-            for j in range(nq):
-                JJ[i, j] += Hm[i, j]
-            for j in range(nc):
-                JJ[i, 2 * nq + nc + j] = P[j, i]
-                JJ[2 * nq + nc + j, nq + i] = P[j, i]
-                JJ[2 * nq + nc + j, i] = Dp[j, i]
+        add_point_hessian(S, I, Z, e, sp, Wm)
+        for n in range(rows.size):
+            put(S, cols[n], 2 * nq + nc + rows[n], vals[n])  # Phi_q^T in q' - v + Phi_q^T mu
+            put(S, 2 * nq + nc + rows[n], nq + cols[n], vals[n])  # Phi_q v
+        rows, cols, vals = constraint_djv_entries(I, R, Z, nq, v, e, sp, ev)
+        for n in range(rows.size):
+            put(S, 2 * nq + nc + rows[n], cols[n], vals[n])  # d(Phi_q v)/dq
 
 
-def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
+def scatter(slot, rows, cols, vals, count, indptr, indices, data):
+    """The triplets (rows, cols, vals; ``count`` of them) of ``jacobian`` summed onto a
+    CSC pattern (indptr (N + 1,), indices (nnz,) sorted in each column) into data (nnz,).
+
+    When there are as many triplets as when the pattern was made, they came in the
+    same order and ``slot`` (count,) says where each goes; otherwise (springs of
+    zero length, zero body-frame loads: fewer) each is found by bisection in its
+    column. Returns the number of triplets outside the pattern (none are added)."""
+    for k in range(data.size):
+        data[k] = 0.0
+    if count == slot.size:
+        for k in range(count):
+            data[slot[k]] += vals[k]
+        return 0
+    missed = 0
+    for k in range(min(count, rows.size)):
+        c, r = cols[k], rows[k]
+        lo, hi = indptr[c], indptr[c + 1]
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if indices[mid] < r:
+                lo = mid + 1
+            else:
+                hi = mid
+        if lo < indptr[c + 1] and indices[lo] == r:
+            data[lo] += vals[k]
+        else:
+            missed += 1
+    return missed + max(0, count - rows.size)
+
+
+def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot, SM):
     """The quantities of the post-processing at states (Q, V) (T, nq).
 
-    Returns M (T, nq, nq), Phi_q (T, nc, nq), the applied force Q (T, nq),
+    M(q) of each time goes into the sink SM (``flexdae.fem.loops``), time t's
+    rows moved by t nq: a dense (T nq, nq) matrix, or triplets. Returns the
+    kinetic energy 1/2 v.M v (T,), Phi_q (T, nc, nq), the applied force Q (T, nq),
     gamma = f'' - L quad_p (T, nc), Phi (T, nc), Phi_q v + Phi_t (T, nc), the
     strain and potential energies (T,) and the spring tensions (T, ns)."""
     nq, nc, npt, ns = sizes(I)[0], sizes(I)[1], sizes(I)[3], sizes(I)[5]
@@ -206,7 +244,7 @@ def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
     cc = rvec(I, R, C_C)
     L = L_matrix(I, R)
     pb, qs = ivec(I, P_B), ivec(I, B_QS)
-    M = np.empty((T, nq, nq))
+    kinetic = np.empty(T)
     P = np.empty((T, nc, nq))
     Fq = np.empty((T, nq))
     gamma = np.empty((T, nc))
@@ -221,7 +259,11 @@ def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
         q, v = Q[t], V[t]
         e = frames(I, q)
         r, sp, ev, rv = points(I, Z, q, v, e)
-        M[t] = body_mass(I, R, Z, q)
+        add_body_mass(shifted(SM, t * nq, 0, 1.0), I, R, Z, q)
+        Mv = mass_times(I, R, Z, q, v)
+        kinetic[t] = 0.0
+        for i in range(nq):
+            kinetic[t] += 0.5 * v[i] * Mv[i]
         P[t] = constraint_jacobian(I, R, Z, nq, e, sp)
         Fq[t] = applied(I, R, Z, q, v, e, sp, r, rv, Fg[t], Fb[t])
         for k in range(npt):  # r'' = J_p q'' + quad: -w^2 A s + 2 w B E v_f
@@ -234,7 +276,7 @@ def outputs(I, R, Z, Q, V, f, df, ddf, Fg, Fb, Fpot):
         pot[t] = potential(I, R, Z, q, r, Fpot)
         W, ten = spring_forces(I, R, Z, r, rv)
         tension[t] = ten
-    return M, P, Fq, gamma, phi, pv, strain, pot, tension
+    return kinetic, P, Fq, gamma, phi, pv, strain, pot, tension
 
 
 def powers(I, R, Z, Q, V, Fg, Fb):
@@ -254,7 +296,8 @@ def powers(I, R, Z, Q, V, Fg, Fb):
         p_applied[t] += spring_damping_power(I, R, Z, r, rv) + torsion_damping_power(I, R, v)
         for b in range(qs.size):
             vf = v[qs[b] + 3 : qs[b] + 3 + ms[b]]
-            Dv = band_matvec(body_matrix(I, R, M_D, b), vf, ivec(I, B_BW)[b])
+            ptr, cols = body_pattern(I, b)
+            Dv = csr_matvec(ptr, cols, body_values(I, R, M_D, b), vf)
             for j in range(ms[b]):
                 p_damping[t] -= Dv[j] * vf[j]
     return p_applied, p_damping

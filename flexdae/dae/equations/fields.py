@@ -9,23 +9,23 @@ in the order they are listed (the one place that orders them).
 
 from __future__ import annotations
 
-N_FIELDS = 48
+N_FIELDS = 49
 (
     HEAD,  # ints: nq, nc, nb, npt, ncrd, nspring, ntorsion, nvk
     B_QS,  # ints (nb): first coordinate of each body in q
     B_M,  # ints (nb): elastic coordinates per body
     B_FOFF,  # ints (nb): offset of the body's per-coordinate vectors (C, c_sq, b0)
-    B_MOFF,  # ints (nb): offset of the body's m x m matrices
+    B_MOFF,  # ints (nb): offset of the body's nonzeros in M_COL, M_G, M_MFF, M_K, M_D
     B_MASS,  # reals (nb) [kg]
     B_J0,  # reals (nb) [kg m^2]
     B_C0,  # complex (nb) [kg m]
     F_C,  # complex (m_tot) [kg m]
     F_CSQ,  # reals (m_tot)
     F_B0,  # reals (m_tot)
-    M_G,  # reals (sum m^2): G of each body, row-major
-    M_MFF,  # reals (sum m^2): M_ff
-    M_K,  # reals (sum m^2): K
-    M_D,  # reals (sum m^2): D
+    M_G,  # reals (sum nnz): G of each body on its pattern (``body_pattern``)
+    M_MFF,  # reals (sum nnz): M_ff
+    M_K,  # reals (sum nnz): K
+    M_D,  # reals (sum nnz): D
     P_B,  # ints (npt): body of each point
     P_S0,  # complex (npt) [m]
     P_EOFF,  # ints (npt): offset of the point's E row in P_E
@@ -57,8 +57,9 @@ N_FIELDS = 48
     V_LE,  # reals (nvk): element length [m]
     V_KE,  # reals (nvk * 36): the linear element stiffness (u1 v1 r1 u2 v2 r2)
     F_MASSLESS,  # ints (m_tot): 1 for an elastic coordinate without inertia (``massless_rows``)
-    B_BW,  # ints (nb): half-bandwidth of the body's G, M_ff, K, D (m - 1: dense; ``band``)
+    M_PTR,  # ints (sum (m + 1)): each body's CSR row pointer (body b's at B_FOFF[b] + b)
     V_SEL,  # ints (sum of the energies' ndof): row map of each basis (``basis_selection``)
+    M_COL,  # ints (sum nnz): the column of each nonzero of the bodies' patterns
 ) = range(N_FIELDS)
 
 
@@ -84,11 +85,25 @@ def sizes(I):
     return h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7]
 
 
-def body_matrix(I, R, field, b):
-    """Body b's m x m matrix of ``field`` (M_G, M_MFF, M_K, M_D)."""
+def body_pattern(I, b):
+    """Body b's sparsity pattern of G, M_ff, K, D (and of its nonlinear elastic
+    tangent), compressed rows: the row pointer (m + 1,) and the columns (nnz,), sorted
+    within each row. A modal body's pattern is full (m x m), a nodal body's holds its
+    element couplings: its products cost O(nnz), linear in the mesh."""
     m = ivec(I, B_M)[b]
+    f0 = ivec(I, B_FOFF)[b]
+    ptr = ivec(I, M_PTR)[f0 + b : f0 + b + m + 1]
     o = ivec(I, B_MOFF)[b]
-    return rvec(I, R, field)[o : o + m * m].reshape((m, m))
+    return ptr, ivec(I, M_COL)[o : o + ptr[m]]
+
+
+def body_values(I, R, field, b):
+    """Body b's values of ``field`` (M_G, M_MFF, M_K, M_D) on its pattern, (nnz,)."""
+    m = ivec(I, B_M)[b]
+    f0 = ivec(I, B_FOFF)[b]
+    nnz = ivec(I, M_PTR)[f0 + b + m]
+    o = ivec(I, B_MOFF)[b]
+    return rvec(I, R, field)[o : o + nnz]
 
 
 def point_E(I, Z, k):

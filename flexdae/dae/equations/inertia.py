@@ -20,7 +20,6 @@ from __future__ import annotations
 import numpy as np
 
 from flexdae.dae.equations.fields import (
-    B_BW,
     B_C0,
     B_FOFF,
     B_J0,
@@ -34,28 +33,29 @@ from flexdae.dae.equations.fields import (
     M_G,
     M_K,
     M_MFF,
-    body_matrix,
+    body_pattern,
+    body_values,
     ivec,
     rvec,
     sizes,
     zvec,
 )
-from flexdae.fem.loops import band, band_matvec
+from flexdae.fem.loops import csr_matvec, put
 
 
 def body_mass_terms(I, R, Z, q, b):
     """The entries of body b's block of M(q): M_Rt = B sbar (complex: x, y rows), M_tt,
     M_Rf = A C (m,) complex and M_tf = b0 + G q_f (m,); M_RR = m I and M_ff are constant."""
     s, m, f0 = ivec(I, B_QS)[b], ivec(I, B_M)[b], ivec(I, B_FOFF)[b]
-    bw = ivec(I, B_BW)[b]
+    ptr, cols = body_pattern(I, b)
     Call, csq_all, b0_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ), rvec(I, R, F_B0)
     th = q[s + 2]
     eb = np.cos(th) + 1j * np.sin(th)
     qf = q[s + 3 : s + 3 + m]
     sbar = zvec(I, Z, B_C0)[b]
     Mtt = rvec(I, R, B_J0)[b]
-    Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
-    Gq = band_matvec(body_matrix(I, R, M_G, b), qf, bw)
+    Mq = csr_matvec(ptr, cols, body_values(I, R, M_MFF, b), qf)
+    Gq = csr_matvec(ptr, cols, body_values(I, R, M_G, b), qf)
     AC = np.empty(m, dtype=np.complex128)
     btf = np.empty(m)
     for j in range(m):
@@ -66,40 +66,45 @@ def body_mass_terms(I, R, Z, q, b):
     return 1j * eb * sbar, Mtt, AC, btf
 
 
-def body_mass(I, R, Z, q):
-    """M(q), (nq, nq), block diagonal by body (``body_mass_terms``)."""
-    nq = sizes(I)[0]
-    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+def add_body_mass(S, I, R, Z, q):
+    """M(q) into the sink S (``flexdae.fem.loops.put``), block diagonal by body
+    (``body_mass_terms``; its M_ff block on the body's pattern)."""
+    qs, ms = ivec(I, B_QS), ivec(I, B_M)
     mass = rvec(I, R, B_MASS)
-    M = np.zeros((nq, nq))
     for b in range(qs.size):
         s, m = qs[b], ms[b]
         Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
-        Mff = body_matrix(I, R, M_MFF, b)
+        ptr, cols = body_pattern(I, b)
+        Mff = body_values(I, R, M_MFF, b)
         for j in range(m):
-            M[s, s + 3 + j] = M[s + 3 + j, s] = AC[j].real
-            M[s + 1, s + 3 + j] = M[s + 3 + j, s + 1] = AC[j].imag
-            M[s + 2, s + 3 + j] = M[s + 3 + j, s + 2] = btf[j]
-            lo, hi = band(j, m, bws[b])
-            for i in range(lo, hi):
-                M[s + 3 + i, s + 3 + j] = Mff[i, j]
-        M[s, s] = M[s + 1, s + 1] = mass[b]
-        M[s, s + 2] = M[s + 2, s] = Bs.real
-        M[s + 1, s + 2] = M[s + 2, s + 1] = Bs.imag
-        M[s + 2, s + 2] = Mtt
-    return M
+            put(S, s, s + 3 + j, AC[j].real)
+            put(S, s + 3 + j, s, AC[j].real)
+            put(S, s + 1, s + 3 + j, AC[j].imag)
+            put(S, s + 3 + j, s + 1, AC[j].imag)
+            put(S, s + 2, s + 3 + j, btf[j])
+            put(S, s + 3 + j, s + 2, btf[j])
+            for k in range(ptr[j], ptr[j + 1]):
+                put(S, s + 3 + j, s + 3 + cols[k], Mff[k])
+        put(S, s, s, mass[b])
+        put(S, s + 1, s + 1, mass[b])
+        put(S, s, s + 2, Bs.real)
+        put(S, s + 2, s, Bs.real)
+        put(S, s + 1, s + 2, Bs.imag)
+        put(S, s + 2, s + 1, Bs.imag)
+        put(S, s + 2, s + 2, Mtt)
 
 
 def mass_times(I, R, Z, q, a):
     """M(q) a, (nq,), without forming M (``body_mass_terms``; O(m bw) per body)."""
-    qs, ms, bws = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_BW)
+    qs, ms = ivec(I, B_QS), ivec(I, B_M)
     mass = rvec(I, R, B_MASS)
     out = np.zeros(sizes(I)[0])
     for b in range(qs.size):
         s, m = qs[b], ms[b]
         Bs, Mtt, AC, btf = body_mass_terms(I, R, Z, q, b)
         af = a[s + 3 : s + 3 + m]
-        Ma = band_matvec(body_matrix(I, R, M_MFF, b), af, bws[b])
+        ptr, cols = body_pattern(I, b)
+        Ma = csr_matvec(ptr, cols, body_values(I, R, M_MFF, b), af)
         ax, ay, al = a[s], a[s + 1], a[s + 2]
         x = mass[b] * ax + Bs.real * al
         y = mass[b] * ay + Bs.imag * al
@@ -128,11 +133,11 @@ def body_forces(I, R, Z, q, v):
         th, w = q[s + 2], v[s + 2]
         eb = np.cos(th) + 1j * np.sin(th)
         qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
-        bw = ivec(I, B_BW)[b]
-        Mq = band_matvec(body_matrix(I, R, M_MFF, b), qf, bw)
-        Gv = band_matvec(body_matrix(I, R, M_G, b), vf, bw)
-        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, bw)
-        Dv = band_matvec(body_matrix(I, R, M_D, b), vf, bw)
+        ptr, cols = body_pattern(I, b)
+        Mq = csr_matvec(ptr, cols, body_values(I, R, M_MFF, b), qf)
+        Gv = csr_matvec(ptr, cols, body_values(I, R, M_G, b), vf)
+        Kq = csr_matvec(ptr, cols, body_values(I, R, M_K, b), qf)
+        Dv = csr_matvec(ptr, cols, body_values(I, R, M_D, b), vf)
         sbar = c0[b]
         Cv = 0j
         Qt = 0.0
@@ -149,15 +154,13 @@ def body_forces(I, R, Z, q, v):
     return F
 
 
-def body_jacobians(I, R, Z, q, v, a):
-    """d(M a - Q_v - Q_e)/dq and d(-Q_v - Q_e)/dv of every body, each (nq, nq), Q_e the
-    linear elastic and damping forces (the nonlinear tangent: ``beams.add_nl_tangents``)."""
-    nq = sizes(I)[0]
+def body_jacobians(Sx, Sv, I, R, Z, q, v, a):
+    """d(M a - Q_v - Q_e)/dq into the sink Sx and d(-Q_v - Q_e)/dv into Sv, every body
+    (``flexdae.fem.loops.put``; rows and columns numbered in q), Q_e the linear elastic
+    and damping forces (the nonlinear tangent: ``beams.add_nl_tangents``)."""
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     c0 = zvec(I, Z, B_C0)
     Call, csq_all = zvec(I, Z, F_C), rvec(I, R, F_CSQ)
-    Jx = np.zeros((nq, nq))
-    Jv = np.zeros((nq, nq))
     for b in range(qs.size):
         s, m, f0 = qs[b], ms[b], foff[b]
         th, w = q[s + 2], v[s + 2]
@@ -165,12 +168,12 @@ def body_jacobians(I, R, Z, q, v, a):
         aR = a[s] + 1j * a[s + 1]
         al = a[s + 2]
         qf, vf, af = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m], a[s + 3 : s + 3 + m]
-        Mff, G = body_matrix(I, R, M_MFF, b), body_matrix(I, R, M_G, b)
-        K, D = body_matrix(I, R, M_K, b), body_matrix(I, R, M_D, b)
-        bw = ivec(I, B_BW)[b]
-        Mq, Mv = band_matvec(Mff, qf, bw), band_matvec(Mff, vf, bw)
-        Gv = band_matvec(G, vf, bw)
-        GTa = band_matvec(G, af, bw, True)
+        ptr, cols = body_pattern(I, b)
+        Mff, G = body_values(I, R, M_MFF, b), body_values(I, R, M_G, b)
+        K, D = body_values(I, R, M_K, b), body_values(I, R, M_D, b)
+        Mq, Mv = csr_matvec(ptr, cols, Mff, qf), csr_matvec(ptr, cols, Mff, vf)
+        Gv = csr_matvec(ptr, cols, G, vf)
+        GTa = csr_matvec(ptr, cols, G, af, True)
         h = -1j * np.conj(eb) * aR  # B^T a_R
         sbar = c0[b]
         Caf = 0j
@@ -185,31 +188,30 @@ def body_jacobians(I, R, Z, q, v, a):
             csv += csq * vf[j]
             eC = eb * Cj  # A C_j
             X = (1j * al - w * w) * eC  # R rows, q_f columns
-            Jx[s, s + 3 + j] = X.real
-            Jx[s + 1, s + 3 + j] = X.imag
+            put(Sx, s, s + 3 + j, X.real)
+            put(Sx, s + 1, s + 3 + j, X.imag)
             X = 2j * w * eC
-            Jv[s, s + 3 + j] = X.real
-            Jv[s + 1, s + 3 + j] = X.imag
+            put(Sv, s, s + 3 + j, X.real)
+            put(Sv, s + 1, s + 3 + j, X.imag)
             hC = (np.conj(Cj) * h).real
-            Jx[s + 2, s + 3 + j] = hC + 2 * csq * al + GTa[j] + 2 * w * Mv[j]
-            Jx[s + 3 + j, s + 2] = hC
-            Jv[s + 2, s + 3 + j] = 2 * w * csq
-            Jv[s + 3 + j, s + 2] = -2 * w * csq + 2 * Gv[j]
-            lo, hi = band(j, m, bw)
-            for i in range(lo, hi):
-                Jx[s + 3 + j, s + 3 + i] = al * G[j, i] - w * w * Mff[j, i] + K[j, i]
-                Jv[s + 3 + j, s + 3 + i] = 2 * w * G[j, i] + D[j, i]
+            put(Sx, s + 2, s + 3 + j, hC + 2 * csq * al + GTa[j] + 2 * w * Mv[j])
+            put(Sx, s + 3 + j, s + 2, hC)
+            put(Sv, s + 2, s + 3 + j, 2 * w * csq)
+            put(Sv, s + 3 + j, s + 2, -2 * w * csq + 2 * Gv[j])
+            for k in range(ptr[j], ptr[j + 1]):
+                i = cols[k]
+                put(Sx, s + 3 + j, s + 3 + i, al * G[k] - w * w * Mff[k] + K[k])
+                put(Sv, s + 3 + j, s + 3 + i, 2 * w * G[k] + D[k])
         As = eb * sbar
         Bs = 1j * As
         X = -As * al + 1j * eb * Caf - Bs * w * w - 2 * w * eb * Cvf
-        Jx[s, s + 2] = X.real
-        Jx[s + 1, s + 2] = X.imag
+        put(Sx, s, s + 2, X.real)
+        put(Sx, s + 1, s + 2, X.imag)
         X = -2 * w * As + 2j * eb * Cvf
-        Jv[s, s + 2] = X.real
-        Jv[s + 1, s + 2] = X.imag
-        Jx[s + 2, s + 2] = -(np.conj(As) * aR).real
-        Jv[s + 2, s + 2] = 2 * csv
-    return Jx, Jv
+        put(Sv, s, s + 2, X.real)
+        put(Sv, s + 1, s + 2, X.imag)
+        put(Sx, s + 2, s + 2, -(np.conj(As) * aR).real)
+        put(Sv, s + 2, s + 2, 2 * csv)
 
 
 def strain_energy(I, R, q):
@@ -220,7 +222,8 @@ def strain_energy(I, R, q):
     for b in range(qs.size):
         s, m = qs[b], ms[b]
         qf = q[s + 3 : s + 3 + m]
-        Kq = band_matvec(body_matrix(I, R, M_K, b), qf, ivec(I, B_BW)[b])
+        ptr, cols = body_pattern(I, b)
+        Kq = csr_matvec(ptr, cols, body_values(I, R, M_K, b), qf)
         for j in range(m):
             U += 0.5 * Kq[j] * qf[j]
     return U

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexdae.dae.equations.fields import B_M, B_QS, P_B, P_S0, ivec, point_E, zvec
+from flexdae.fem.loops import put
 
 
 def frames(I, q):
@@ -69,20 +70,42 @@ def add_generalized(g, I, Z, e, sp, W):
 
 
 def add_point_hessian(H, I, Z, e, sp, W):
-    """H += d(J_p^T W)/dq for fixed point forces W (npt,): theta-theta -A s . W,
-    theta-elastic and elastic-theta B E . W (symmetric)."""
+    """d(J_p^T W)/dq for fixed point forces W (npt,) into the sink H
+    (``flexdae.fem.loops.put``): theta-theta -A s . W, theta-elastic and elastic-theta
+    B E . W (symmetric; over the nonzeros of each point's E)."""
     pb, qs, ms = ivec(I, P_B), ivec(I, B_QS), ivec(I, B_M)
     for k in range(pb.size):
         b = pb[k]
         s, m = qs[b], ms[b]
-        H[s + 2, s + 2] -= (np.conj(sp[k]) * W[k]).real
+        put(H, s + 2, s + 2, -(np.conj(sp[k]) * W[k]).real)
         if m:
             E = point_E(I, Z, k)
             g = -1j * np.conj(e[b]) * W[k]  # B^T W
             for j in range(m):
-                x = (g * np.conj(E[j])).real
-                H[s + 2, s + 3 + j] += x
-                H[s + 3 + j, s + 2] += x
+                if E[j] != 0:
+                    x = (g * np.conj(E[j])).real
+                    put(H, s + 2, s + 3 + j, x)
+                    put(H, s + 3 + j, s + 2, x)
+
+
+def point_support(I, Z, k):
+    """The coordinates (q indices) that point k's position depends on: its body's
+    x, y, theta and the elastic coordinates of the nonzeros of its E, (n,) ints."""
+    b = ivec(I, P_B)[k]
+    s, m = ivec(I, B_QS)[b], ivec(I, B_M)[b]
+    E = point_E(I, Z, k)
+    n = 3
+    for j in range(m):
+        if E[j] != 0:
+            n += 1
+    out = np.empty(n, dtype=np.int64)
+    out[0], out[1], out[2] = s, s + 1, s + 2
+    n = 3
+    for j in range(m):
+        if E[j] != 0:
+            out[n] = s + 3 + j
+            n += 1
+    return out
 
 
 def point_jacobian_row(I, Z, nq, e, sp, k):

@@ -12,21 +12,21 @@ import numpy as np
 
 from flexdae.dae.equations.beams import nl_rate, nl_tangent
 from flexdae.dae.equations.fields import (
-    B_BW,
     B_FOFF,
     B_M,
     B_QS,
     F_MASSLESS,
     M_K,
     V_BODY,
-    body_matrix,
+    body_pattern,
+    body_values,
     ivec,
     sizes,
 )
-from flexdae.fem.loops import band_matvec
+from flexdae.fem.loops import csr_matvec, put
 
 
-def massless_rows(I, R, q, v, out, jac):
+def massless_rows(I, R, q, v, out, derivative, Sq, Sv):
     """The equations of the elastic coordinates without inertia (lumped-mass rotations
     kept as coordinates, field F_MASSLESS), at velocity level.
 
@@ -35,14 +35,13 @@ def massless_rows(I, R, q, v, out, jac):
     v_j is replaced by the rate of that equation, (K_t(q) v)_j = 0: both q_j and
     v_j are then index-1 algebraic variables (q_j' appears nowhere), solved from
     nonsingular blocks of the tangent. ``out`` (nq,) receives the rows' values at
-    those coordinates (the others untouched); with ``jac`` (a tuple of (nq, nq)
-    arrays: d/dq, d/dv, e.g. views of the DAE Jacobian; empty for the residual)
-    their derivatives, written in those rows over the body's columns."""
+    those coordinates (the others untouched); with ``derivative`` their derivatives
+    d/dq into the sink Sq and d/dv into Sv (``flexdae.fem.loops.put``; the caller
+    writes no q' = v entries in those rows), over the body's pattern."""
     qs, ms, foff = ivec(I, B_QS), ivec(I, B_M), ivec(I, B_FOFF)
     ml = ivec(I, F_MASSLESS)
     nvk = sizes(I)[7]
     vb = ivec(I, V_BODY)
-    Jq, Jv = jac
     for b in range(qs.size):
         s, m, f0 = qs[b], ms[b], foff[b]
         if m == 0:
@@ -54,10 +53,10 @@ def massless_rows(I, R, q, v, out, jac):
         if not any_ml:
             continue
         qf, vf = q[s + 3 : s + 3 + m], v[s + 3 : s + 3 + m]
-        K = body_matrix(I, R, M_K, b)
-        rate = band_matvec(K, vf, ivec(I, B_BW)[b])
-        derivative = Jq.shape[0] > 0  # the residual needs the rate only
-        Kt = K.copy() if derivative else K
+        ptr, cols = body_pattern(I, b)
+        K = body_values(I, R, M_K, b)
+        rate = csr_matvec(ptr, cols, K, vf)
+        Kt = np.zeros((m, m) if derivative else (0, 0))
         Dq = np.zeros((m, m) if derivative else (0, 0))
         for i in range(nvk):
             if vb[i] == b:
@@ -67,9 +66,10 @@ def massless_rows(I, R, q, v, out, jac):
                     Kt += nl_tangent(I, R, i, qf)
                     Dq += D_i
         for j in range(m):
+            if ml[f0 + j] and derivative:
+                for k in range(ptr[j], ptr[j + 1]):
+                    c = cols[k]
+                    put(Sq, s + 3 + j, s + 3 + c, Dq[j, c])
+                    put(Sv, s + 3 + j, s + 3 + c, K[k] + Kt[j, c])
             if ml[f0 + j]:
                 out[s + 3 + j] = rate[j]
-                if derivative:
-                    for k in range(m):
-                        Jq[s + 3 + j, s + 3 + k] = Dq[j, k]
-                        Jv[s + 3 + j, s + 3 + k] = Kt[j, k]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from flexdae.dae.equations.fields import S_C, S_G, S_K, S_L0, S_PA, S_PB, ivec, rvec, sizes, zvec
-from flexdae.dae.equations.kinematics import point_djv_row, point_jacobian_row
+from flexdae.dae.equations.kinematics import point_djv_row, point_jacobian_row, point_support
+from flexdae.fem.loops import put
 
 
 def spring_geometry(I, Z, r, rv, i):
@@ -43,8 +44,9 @@ def spring_forces(I, R, Z, r, rv):
 
 
 def add_spring_jacobians(Hx, Hv, I, R, Z, nq, v, e, sp, ev, r, rv):
-    """Hx += d(J_p^T W_s)/dq beyond the fixed-W Hessian (added by the caller), Hv +=
-    d(J_p^T W_s)/dv, for the spring forces W_s (chain rule through l, l' and e)."""
+    """d(J_p^T W_s)/dq beyond the fixed-W Hessian (added by the caller) into the sink Hx,
+    d(J_p^T W_s)/dv into Hv (``flexdae.fem.loops.put``), for the spring forces W_s
+    (chain rule through l, l' and e), over the coordinates its ends move."""
     pa, pb = ivec(I, S_PA), ivec(I, S_PB)
     k, cd, l0 = rvec(I, R, S_K), rvec(I, R, S_C), rvec(I, R, S_L0)
     for i in range(sizes(I)[5]):
@@ -53,21 +55,23 @@ def add_spring_jacobians(Hx, Hv, I, R, Z, nq, v, e, sp, ev, r, rv):
             continue
         Jd = point_jacobian_row(I, Z, nq, e, sp, pa[i])
         Dd = point_djv_row(I, Z, nq, v, e, sp, ev, pa[i])
+        sup = point_support(I, Z, pa[i])
         if pb[i] >= 0:
             Jd = Jd - point_jacobian_row(I, Z, nq, e, sp, pb[i])
             Dd = Dd - point_djv_row(I, Z, nq, v, e, sp, ev, pb[i])
+            sup = np.unique(np.concatenate((sup, point_support(I, Z, pb[i]))))
         u = d / l
         F = k[i] * (l - l0[i]) + cd[i] * (np.conj(u) * dv).real
         dl = (np.conj(u) * Jd).real  # dl/dq = dl'/dv, (nq,)
         du = (Jd - u * dl) / l  # de/dq, complex (nq,)
         dld = (np.conj(du) * dv).real + (np.conj(u) * Dd).real  # dl'/dq
         # g = J_a^T W_a + J_b^T W_b = -J_d^T (F e): beyond the Hessian, -J_d^T d(F e)
-        for c in range(nq):
+        for c in sup:
             dq = u * (k[i] * dl[c] + cd[i] * dld[c]) + F * du[c]
             dvc = u * (cd[i] * dl[c])
-            for row in range(nq):
-                Hx[row, c] -= (np.conj(Jd[row]) * dq).real
-                Hv[row, c] -= (np.conj(Jd[row]) * dvc).real
+            for row in sup:
+                put(Hx, row, c, -(np.conj(Jd[row]) * dq).real)
+                put(Hv, row, c, -(np.conj(Jd[row]) * dvc).real)
 
 
 def spring_potential(I, R, Z, r):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from flexdae.dae.equations.fields import T_A, T_A0, T_B, T_C, T_K, ivec, rvec, sizes
+from flexdae.fem.loops import put
 
 
 def add_torsion_forces(g, I, R, q, v):
@@ -23,19 +24,19 @@ def add_torsion_forces(g, I, R, q, v):
 
 
 def add_torsion_jacobians(Hx, Hv, I, R):
-    """Hx += d(torsion forces)/dq, Hv += d/dv (constant)."""
+    """d(torsion forces)/dq into the sink Hx, d/dv into Hv (constant)."""
     ia, ib = ivec(I, T_A), ivec(I, T_B)
     k, cd = rvec(I, R, T_K), rvec(I, R, T_C)
     for i in range(sizes(I)[6]):
-        Hx[ia[i], ia[i]] -= k[i]
-        Hv[ia[i], ia[i]] -= cd[i]
+        put(Hx, ia[i], ia[i], -k[i])
+        put(Hv, ia[i], ia[i], -cd[i])
         if ib[i] >= 0:
-            Hx[ib[i], ib[i]] -= k[i]
-            Hv[ib[i], ib[i]] -= cd[i]
-            Hx[ia[i], ib[i]] += k[i]
-            Hx[ib[i], ia[i]] += k[i]
-            Hv[ia[i], ib[i]] += cd[i]
-            Hv[ib[i], ia[i]] += cd[i]
+            put(Hx, ib[i], ib[i], -k[i])
+            put(Hv, ib[i], ib[i], -cd[i])
+            put(Hx, ia[i], ib[i], k[i])
+            put(Hx, ib[i], ia[i], k[i])
+            put(Hv, ia[i], ib[i], cd[i])
+            put(Hv, ib[i], ia[i], cd[i])
 
 
 def torsion_potential(I, R, q):
