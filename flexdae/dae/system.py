@@ -134,14 +134,31 @@ class System:
         N = self.layout.size(formulation)
         return used, self.equations(used), A.I, A.R, A.Z, formulation == "ggl", A.inputs_at(), N
 
-    def residual_function(self, formulation: str, backend: str = "auto"):
+    def kinematic_scale(self) -> float:
+        """A factor for the kinematic rows q' - v (+ Phi_q^T mu) of the sparse solver's
+        DAE: the largest stiffness entry of the bodies, at least 1 [N/m].
+
+        Scaling rows changes no Newton iterate (J' = S J, F' = S F: the same
+        correction), but it decides SuperLU_MT's pivots: with partial pivoting a q
+        column's pivot is its largest entry, a stiffness entry of a dynamic row (10^9
+        and more for a steel mesh) rather than the kinematic row's cj, and those row
+        exchanges between the q and v halves fill the factors (measured: the 64 x 4
+        quad9 strip, N = 4674, ran SuperLU_MT out of its preallocated memory, which
+        ends the process; scaled, it runs). With the factor, cj s >= K for any step
+        below 1 s."""
+        K = [abs(sp_abs(b.K)).max() for b in self.model.bodies if b.n_elastic]
+        return float(max([1.0, *K]))
+
+    def residual_function(self, formulation: str, backend: str = "auto", kinematic_scale=1.0):
         """``res(t, y, yp, out)`` for IDA.
 
         y and yp are copied into buffers owned here, so whatever arrays IDA or a
         caller passes (read-only views, slices) the compiled equations see one
         argument type: numba compiles a single specialisation. With numba the
-        set-up loads (or compiles) the equations before any clock starts."""
+        set-up loads (or compiles) the equations before any clock starts.
+        ``kinematic_scale``: a factor on the kinematic rows (``kinematic_scale``)."""
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
+        scale = float(kinematic_scale)
         self.backend_used[formulation] = used
         Y, YP, OUT = np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
 
@@ -158,6 +175,8 @@ class System:
                 out[nq + ia] -= M
                 if ib >= 0:
                     out[nq + ib] += M
+            if scale != 1.0:
+                out[:nq] *= scale
 
         return residual
 
@@ -222,12 +241,16 @@ class System:
         self._patterns[formulation] = pattern
         return pattern
 
-    def sparse_jacobian_function(self, formulation: str, backend: str = "auto"):
+    def sparse_jacobian_function(
+        self, formulation: str, backend: str = "auto", kinematic_scale=1.0
+    ):
         """``jac(t, y, yp, res, cj, data)``: dF/dy + cj dF/dy' as the CSC data (nnz,) of
         ``sparse_pattern`` (what IDA's sparse linear solver takes), assembled from the
-        triplets of ``equations.jacobian`` straight onto the pattern (no N x N array)."""
+        triplets of ``equations.jacobian`` straight onto the pattern (no N x N array);
+        ``kinematic_scale`` as for ``residual_function``."""
         used, eq, I, R, Z, ggl, inputs, N = self._callback_setup(formulation, backend)
         pattern = self.sparse_pattern(formulation, used)
+        row_scale = np.where(pattern.indices < self.nq, float(kinematic_scale), 1.0)
         y1, yp1 = np.empty(N), np.empty(N)
         sink = triplet_sink(pattern.triplets)
         indptr = pattern.indptr.astype(np.int64)
@@ -251,7 +274,7 @@ class System:
                 )
             for ij, x in _torque_entries(torques, t, y, nq):
                 data[extra[ij]] += x
-            JJ[:] = data
+            np.multiply(data, row_scale, out=JJ)
 
         return jacobian
 
@@ -625,6 +648,13 @@ def _torque_slopes(fn, t: float, y, ia: int, ib: int, nq: int) -> tuple[float, f
     dM_da = (float(fn(t, angle + ha, rate)) - float(fn(t, angle - ha, rate))) / (2 * ha)
     dM_dr = (float(fn(t, angle, rate + hr)) - float(fn(t, angle, rate - hr))) / (2 * hr)
     return dM_da, dM_dr
+
+
+def sp_abs(A):
+    """|A| of a dense or scipy sparse matrix (for its largest entry)."""
+    import scipy.sparse as sp
+
+    return abs(sp.csr_array(A)).data if sp.issparse(A) else np.abs(np.asarray(A))
 
 
 def _owned(X) -> np.ndarray:

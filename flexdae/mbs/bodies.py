@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.errors import (
     InputError,
@@ -274,7 +275,16 @@ class FlexibleBody(Body):
                 "as coordinates) is not supported; use mass='consistent'"
             )
         self.damping = damping
-        self.D = damping.matrix(modes.K, modes.M) if damping else np.zeros_like(modes.K)
+        if sp.issparse(modes.K):  # a large "Nodal" mesh set (``modes.sets.SPARSE_NODAL``)
+            if damping is not None and damping.kind != "stiffness":
+                raise InputError(
+                    f"FlexibleBody {name!r}: damping {damping!r} of a sparse 'Nodal' set "
+                    f"({modes.size} coordinates) needs its dense modes; use "
+                    "Damping.stiffness(beta)"
+                )
+            self.D = damping.matrix(modes.K, modes.M) if damping else sp.csr_array(modes.K.shape)
+        else:
+            self.D = damping.matrix(modes.K, modes.M) if damping else np.zeros_like(modes.K)
         self.beam_theory = _beam_theory(name, beam_theory, geometric_stiffening)
         if not modes.is_beam and self.beam_theory != "linear":
             raise InputError(

@@ -90,6 +90,11 @@ CANTILEVER = "cantilever"
 SPARSE_MIN_DOFS = 500
 # Condition number (1-norm) above which K on the free DOFs counts as singular.
 _COND_MAX = 1e14
+# a "Nodal" set on a mesh with more free DOFs keeps its matrices sparse (``_finish_sparse``:
+# K, M, Psi and the invariants G, M_ff as scipy csr_arrays; 6 lowest and the highest
+# frequencies only), linear in the mesh; at most this many it is dense as before (all
+# frequencies by a dense eigh: 7 s at 2319 coordinates, O(m^3))
+SPARSE_NODAL = 2000
 # What mode_set needs of a structure that is not a Beam (module docstring).
 PROTOCOL = (
     "ndof",
@@ -299,7 +304,7 @@ class Invariants:
         )
 
     @classmethod
-    def from_mass_matrix(cls, M, x0, Psi_mesh) -> Invariants:
+    def from_mass_matrix(cls, M, x0, Psi_mesh, sparse: bool = False) -> Invariants:
         """Invariants of a mesh from its mass matrix, node positions and mode shapes.
 
         With Tr the (2N, 2) translation columns [1, 0, 1, 0, ...] and
@@ -324,6 +329,8 @@ class Invariants:
             Node positions in the body frame, interleaved [x_0, y_0, x_1, ...] [m].
         Psi_mesh : ndarray or scipy.sparse matrix, shape (2N, m)
             Node displacements per unit modal coordinate (T Psi).
+        sparse : bool
+            Keep G and M_ff as scipy csr_arrays (a large "Nodal" set's), not dense.
         """
         x0 = np.asarray(x0, dtype=float)
         M = M if sp.issparse(M) else np.asarray(M, dtype=float)
@@ -355,8 +362,8 @@ class Invariants:
             C=dense((Psi.T @ MTr).T),
             c_sq=dense(MPsi.T @ x0),
             b0=dense(MPsi.T @ (Iblk @ x0)),
-            G=dense(MPsi.T @ (Iblk @ Psi)),
-            M_ff=dense(MPsi.T @ Psi),
+            G=(sp.csr_array if sparse else dense)(MPsi.T @ (Iblk @ Psi)),
+            M_ff=(sp.csr_array if sparse else dense)(MPsi.T @ Psi),
         )
 
     @classmethod
@@ -434,6 +441,8 @@ class ModeSet:
     def massless(self) -> np.ndarray:
         """Which coordinates carry no inertia (a zero row of M: the lumped-mass
         rotations of ``mode_set(beam, "Nodal", rotations="coordinates")``), (m,) bool."""
+        if sp.issparse(self.M):
+            return abs(sp.csr_array(self.M)).max(axis=1).toarray().ravel() == 0
         return np.abs(self.M).max(axis=1, initial=0.0) == 0
 
     def node_matrix(self, node: int) -> np.ndarray:
@@ -461,7 +470,8 @@ class ModeSet:
             s0 = np.array([self.structure.x[where - 1], 0.0])
         else:
             s0, S = self.structure.point_rows(where)
-        return np.asarray(s0, dtype=float), np.asarray(S @ self.Psi)
+        E = S @ self.Psi
+        return np.asarray(s0, dtype=float), E.toarray() if sp.issparse(E) else np.asarray(E)
 
     def nodal_displacements(self, qf: np.ndarray) -> np.ndarray:
         """Full DOF vector(s) u = Psi q_f; qf shape (..., m) -> (..., ndof)."""
@@ -475,9 +485,12 @@ class ModeSet:
     def translations(self) -> np.ndarray:
         """Node translations per unit q_f in the body frame, shape (2 n_nodes, m) [m]:
         rows x, y of node 1, then node 2, ... (a beam's x, y rows of Psi; a mesh
-        body's mesh nodes, T Psi, with the nodes its couplings eliminated)."""
+        body's mesh nodes, T Psi, with the nodes its couplings eliminated; a scipy
+        csr_array for a sparse "Nodal" set, ``SPARSE_NODAL``)."""
         if self.is_beam:
             return np.ascontiguousarray(self.Psi[np.arange(self.Psi.shape[0]) % 3 != 2])
+        if sp.issparse(self.Psi):
+            return sp.csr_array(self.structure.T @ self.Psi)
         return np.asarray(self.structure.T @ self.Psi)
 
     @property
@@ -990,9 +1003,14 @@ def mode_set(
     if tokens[0][0] == "Nodal":
         condense = is_beam and structure.mass == "lumped" and rotations == "condensed"
         if not condense:
-            Psi = p.expand(np.eye(p.free.size))
             order = np.arange(p.free.size) if is_beam else _banded_order(p)
-            Psi = Psi[:, order]
+            if is_beam or p.free.size <= SPARSE_NODAL:
+                Psi = p.expand(np.eye(p.free.size))[:, order]
+            else:  # unit columns, kept sparse (``SPARSE_NODAL``)
+                m = p.free.size
+                Psi = sp.csr_array(
+                    (np.ones(m), (p.free[order], np.arange(m))), shape=(structure.ndof, m)
+                )
             labels = [p.name(d) for d in p.free[order]]
             # unit columns are independent; a beam's consistent set is checked as
             # it always was, a large mesh's is not (m lstsq of up to m x m)
@@ -1222,6 +1240,8 @@ def _finish(
     if check:
         _check_independent(name, Psi, M, labels)
     P = sp.csr_array(Psi) if selection and not isinstance(structure, Beam) else Psi
+    if sp.issparse(Psi):  # a large "Nodal" set on a mesh: everything stays sparse
+        return _finish_sparse(name, structure, fixed, P, labels, M, K)
     Mr, Kr = _project(M, P), _project(K, P)
     Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
     T = condensation_basis(Kr, Mr)  # the identity unless coordinates without mass
@@ -1239,6 +1259,37 @@ def _finish(
             structure.mesh_mass(), structure.mesh_positions(), structure.T @ P
         )
     return ModeSet(name, structure, tuple(fixed), Psi, tuple(labels), Kr, Mr, freqs, inv, condensed)
+
+
+def _finish_sparse(name, structure, fixed, P, labels, M, K) -> ModeSet:
+    """The ModeSet of a "Nodal" set's sparse unit columns P (``SPARSE_NODAL``): K, M,
+    Psi and the invariants G, M_ff stay scipy csr_arrays (O(m) memory, none densified);
+    ``frequencies`` holds the 6 lowest and the highest natural frequency (shift-invert
+    and plain Lanczos, ``scipy.sparse.linalg.eigsh``), not all m (a dense eigh: O(m^3))."""
+    import scipy.sparse.linalg as spla
+
+    Mr = sp.csr_array(P.T @ (sp.csr_array(M) @ P))
+    Kr = sp.csr_array(P.T @ (sp.csr_array(K) @ P))
+    Mr, Kr = sp.csr_array(0.5 * (Mr + Mr.T)), sp.csr_array(0.5 * (Kr + Kr.T))
+    if np.any(Mr.diagonal() <= 0):
+        raise ModeSetError(
+            f"mode set {name!r}: a coordinate without mass on a mesh "
+            f"({type(structure).__name__}); the sparse 'Nodal' set needs a positive mass "
+            "on every free DOF"
+        )
+    try:
+        low = spla.eigsh(Kr.tocsc(), k=min(6, Kr.shape[0] - 2), M=Mr.tocsc(), sigma=0.0)[0]
+        high = spla.eigsh(Kr.tocsc(), k=1, M=Mr.tocsc(), which="LA")[0]
+    except (RuntimeError, spla.ArpackError) as e:
+        raise ModeSetError(
+            f"mode set {name!r}: its natural frequencies did not converge: {e}"
+        ) from e
+    lam = np.sort(np.concatenate([low, high]))
+    freqs = np.sqrt(np.clip(lam, 0.0, None))
+    inv = Invariants.from_mass_matrix(
+        structure.mesh_mass(), structure.mesh_positions(), structure.T @ P, sparse=True
+    )
+    return ModeSet(name, structure, tuple(fixed), P, tuple(labels), Kr, Mr, freqs, inv)
 
 
 # A shape whose M-orthogonal part (relative to the shapes before it) has a

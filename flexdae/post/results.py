@@ -91,6 +91,7 @@ import os
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.errors import InputError, ModelError, ResultsFileError
 
@@ -130,6 +131,8 @@ def _frozen(a):
     """A read-only array (a view of ``a`` when it is already an ndarray of floats)."""
     if a is None:
         return None
+    if sp.issparse(a):  # a sparse "Nodal" mesh set's translations: kept sparse
+        return sp.csr_array(a)
     a = np.asarray(a)
     if a.flags.writeable:
         a = a.view()
@@ -725,7 +728,7 @@ class ResultsWriter:
                 if b.beam_theory is not None:
                     g.attrs["beam_theory"] = b.beam_theory
                 if b.Psi is not None:
-                    g["Psi"] = b.Psi
+                    g["Psi"] = b.Psi.toarray() if sp.issparse(b.Psi) else b.Psi
                     g["x0"] = b.x0
                 if b.node_dofs != 3:
                     g.attrs["node_dofs"] = b.node_dofs

@@ -185,6 +185,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.dae.initial import consistent_state
 from flexdae.dae.system import BACKENDS, FORMULATIONS, System
@@ -468,7 +469,7 @@ def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
     largest nodal rotation, so it stays in IDA's error test.
     """
     modes = body.modes
-    trans = np.abs(modes.translations).max(axis=0)
+    trans = _column_max(modes.translations)
     rot = np.abs(modes.rotations).max(axis=0, initial=0.0)
     moves = trans > 1e-12 * max(float(trans.max()), 1e-300)
     out = np.empty(modes.size)
@@ -690,9 +691,15 @@ def simulate(
     nnz = N * N
     residual = system.residual_function(formulation, backend)
     # the analytic Jacobian: CSC data on the model's pattern for the sparse solver (no
-    # N x N array), dense otherwise
-    make_jac = system.sparse_jacobian_function if opts["linsolver"] == "sparse" else None
-    jac_fn = (make_jac or system.jacobian_function)(formulation, backend)
+    # N x N array), its kinematic rows scaled for SuperLU_MT's pivots (and so IDA's
+    # residual: System.kinematic_scale); dense otherwise
+    ida_residual, jac_fn = residual, system.jacobian_function
+    if opts["linsolver"] == "sparse":
+        scale = system.kinematic_scale()
+        ida_residual = system.residual_function(formulation, backend, kinematic_scale=scale)
+        jac_fn = system.sparse_jacobian_function(formulation, backend, kinematic_scale=scale)
+    else:
+        jac_fn = jac_fn(formulation, backend)
     watch = _Watch(system, t_out, divergence_bound, progress)
 
     def res(t, y, yp, out):
@@ -718,7 +725,7 @@ def simulate(
             out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
         try:
-            residual(t, y, yp, out)
+            ida_residual(t, y, yp, out)
         except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
             watch.fail(exc)
             out.fill(np.nan)
@@ -849,15 +856,18 @@ class _Watch:
         blocks = [b.modes.translations * (bound / lim) for b, lim in zip(flex, self.limits)]
         slices = [L.elastic_coordinates(b.name) for b in flex]
         self.rows = np.cumsum([0] + [B.shape[0] for B in blocks])  # body k: rows[k]:rows[k+1]
-        self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
-        col = 0
-        for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
-            self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
-            col += B.shape[1]
+        if any(sp.issparse(B) for B in blocks):  # a sparse "Nodal" mesh set: W sparse too
+            self.W = sp.csr_array(sp.block_diag([B / Lb for B, Lb in zip(blocks, self.lengths)]))
+        else:
+            self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
+            col = 0
+            for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
+                self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
+                col += B.shape[1]
         # the elastic coordinates in y: a slice for one body (no copy), else indices
         idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
         self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
-        self.wmax = np.abs(self.W).max(axis=0, initial=0.0)  # for the cheap bound in beyond
+        self.wmax = _column_max(self.W)  # for the cheap bound in beyond
         self.flex = bool(flex)
         self.armed = self.flex  # the residual checks the bound (off while stepping by outputs)
         self.t_out, self.bound, self.progress = t_out, bound, progress
@@ -1382,6 +1392,13 @@ def sparsity_pattern(system: System, formulation: str):
     """CSC sparsity of dF/dy + cj dF/dy' (``System.sparse_pattern``: the entries the
     analytic Jacobian writes, and the diagonal), as a scipy csc_matrix of ones."""
     return system.sparse_pattern(formulation).matrix()
+
+
+def _column_max(A) -> np.ndarray:
+    """max |A_ij| over i of each column j of a dense or sparse A (0 for no rows)."""
+    if sp.issparse(A):
+        return abs(sp.csc_array(A)).max(axis=0).toarray().ravel()
+    return np.abs(A).max(axis=0, initial=0.0)
 
 
 def _auto_linsolver(system: System, formulation: str, N: int) -> str:
