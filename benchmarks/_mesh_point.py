@@ -9,7 +9,8 @@ what both have: the case's ``build``, ``flexdae.strip_mesh``/``write_mesh`` and
 
 SPEC_JSON keys: ``nx``, ``ny`` (quad9 cells along and across), ``coords``
 ("Nodal" or a mode set), ``options`` (simulate options), ``t_end``,
-``repeat``. Prints one JSON line: mesh DOFs, coordinates, DAE size, the
+``repeat`` (runs after the first; 0: the first alone). Prints one JSON line: mesh
+DOFs, coordinates, DAE size, the
 linear solver used and the Jacobian's stored entries (``Results.stats``), set-up
 time, per-step medians, steps, and the peak resident memory of the process
 (``ru_maxrss``) [MB].
@@ -60,7 +61,8 @@ def main(spec: dict) -> dict:
         "linsolver": stats["linsolver"],
         "nnz": stats["jacobian_nonzeros"],
         "setup": setup,
-        "per_step": float(np.median(per_step[1:])),
+        # after the first run (which compiles or loads the kernels), or that one alone
+        "per_step": float(np.median(per_step[1:] or per_step)),
         "steps": stats["steps"],
         "post": post,
         "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,

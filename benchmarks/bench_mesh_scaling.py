@@ -19,6 +19,9 @@ worse. Ratios are printed against the smallest mesh.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_mesh_scaling.py [--repeat 3] [--out DIR]
 
+With ``--nodal`` it measures instead the "Nodal" rod on the sparse and the dense
+path, per step and peak memory against the mesh (``NODAL_DOC``).
+
 writes what it prints to ``DIR/bench_mesh_scaling.txt`` and the figure
 ``DIR/bench_mesh_scaling.png`` (cost per step and set-up against the mesh
 DOFs, log-log, with the linear cost). ``--replot TXT`` draws the figure from
@@ -31,8 +34,11 @@ a table an earlier run wrote, without running:
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -42,6 +48,33 @@ import numpy as np
 import flexdae as fd
 from flexdae.studies.loader import load_case
 
+NODAL_DOC = """the "Nodal" rod on the sparse and the dense path (issue 25).
+
+With ``--nodal``: "Nodal" coordinates only, GGL, BDF order 2, rtol 1e-4, over
+``--t-end`` (default 2e-3 s; 5e-4 s above 5000 mesh DOFs), quad9 strips
+``--meshes`` (default 32x2, 64x4, 128x8). Each point runs in its own process
+(``_mesh_point.py``), which reports its peak resident memory (``ru_maxrss``):
+
+- ``sparse``: this tree, linsolver "sparse" (the Jacobian as triplets on its
+  pattern, SuperLU_MT, the sparse post-processing; what "auto" takes from 600 to
+  ``ida.AUTO_SPARSE_MAX`` DAE variables);
+- ``dense``: this tree, linsolver "lapackdense" (up to ``--dense-max`` mesh DOFs);
+- ``old dense``: the code in ``--old DIR`` (e.g. a copy of main: ``git archive main
+  | tar -x -C DIR``), linsolver "auto", up to ``--dense-max`` mesh DOFs.
+
+Per step is integration wall time / step attempts (``Results.stats``), the median
+of ``--repeat`` runs after a first one (which loads the compiled kernels). Ratios
+against the smallest mesh: DOFs, per step, per step / DOFs ("x linear"), memory;
+and each mesh's dense and old dense per step over the sparse one. Writes what it
+prints to ``DIR/bench_mesh_nodal.txt``:
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_mesh_scaling.py --nodal \\
+        [--old /tmp/main] [--meshes 32x2,64x4,128x8] [--repeat 2] [--out DIR]
+"""
+
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 NX = (8, 16, 32, 64, 128)
 H = np.sqrt(12 * (np.pi * 6.35e-3**4 / 64) / (np.pi * 6.35e-3**2 / 4))
 
@@ -130,7 +163,107 @@ def figure(rows, path):
     return plots.save(fig, path)
 
 
+def run_point(code: Path, nx: int, ny: int, options: dict, t_end: float, repeat: int) -> dict:
+    """One point in a fresh process with ``code`` on PYTHONPATH; its JSON line, or
+    ``{"error": ...}``."""
+    spec = {"nx": nx, "ny": ny, "coords": "Nodal", "options": options, "t_end": t_end}
+    spec["repeat"] = repeat
+    env = dict(os.environ, PYTHONPATH=str(code), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run(
+        [sys.executable, str(HERE / "_mesh_point.py"), json.dumps(spec)],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    for line in reversed(proc.stdout.splitlines()):
+        if line.startswith("{"):
+            return json.loads(line)
+    tail = (proc.stdout + proc.stderr).strip().splitlines()[-3:]
+    return {"error": f"exit {proc.returncode}: {' | '.join(tail)}"}
+
+
+def nodal_main(argv=None):
+    ap = argparse.ArgumentParser(description="the Nodal paths (--nodal): " + NODAL_DOC)
+    ap.add_argument("--nodal", action="store_true")
+    ap.add_argument("--meshes", default="32x2,64x4,128x8", help="nx x ny quad9 cells")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--t-end", type=float, default=2e-3)
+    ap.add_argument("--dense-max", type=int, default=1400, help="largest dense run [mesh DOFs]")
+    ap.add_argument("--old", help="a copy of older code (e.g. main) to run its dense path")
+    ap.add_argument("--out", default=str(HERE / "out"))
+    args = ap.parse_args(argv)
+    meshes = [tuple(int(x) for x in m.split("x")) for m in args.meshes.split(",")]
+    printed = []
+
+    def say(text=""):
+        print(text, flush=True)
+        printed.append(str(text))
+
+    say(
+        f"load average {os.getloadavg()[0]:.2f}; t_end {args.t_end} s (5e-4 s above 5000 "
+        f"mesh DOFs); per step: median of {args.repeat} runs after a first"
+    )
+    say(
+        f"{'mesh':>7} {'DOFs':>6} {'N':>6} | {'path':<10} {'linsolver':<11} {'nnz':>9} "
+        f"{'set-up':>7} {'per step':>10} {'steps':>6} {'post':>7} {'peak MB':>8}"
+    )
+    rows = []
+    for nx, ny in meshes:
+        dofs = 2 * (2 * nx + 1) * (2 * ny + 1)
+        t_end = args.t_end if dofs <= 5000 else min(args.t_end, 5e-4)
+        # "sparse" named: "auto" takes it up to ida.AUTO_SPARSE_MAX variables only
+        paths = [("sparse", ROOT, {"max_order": 2, "linsolver": "sparse"})]
+        if dofs <= args.dense_max:
+            paths.append(("dense", ROOT, {"max_order": 2, "linsolver": "lapackdense"}))
+            if args.old:
+                paths.append(("old dense", Path(args.old), {"max_order": 2}))
+        for name, code, options in paths:
+            r = run_point(code, nx, ny, options, t_end, args.repeat)
+            if "error" in r:
+                say(f"{nx:>4}x{ny:<2} {dofs:>6} {'':>6} | {name:<10} failed: {r['error']}")
+                continue
+            r["path"] = name
+            rows.append(r)
+            say(
+                f"{nx:>4}x{ny:<2} {r['mesh_dofs']:>6} {r['N']:>6} | {name:<10} "
+                f"{r['linsolver']:<11} {r['nnz']:>9} {r['setup']:>6.2f}s "
+                f"{1e3 * r['per_step']:>7.3f} ms {r['steps']:>6} {r['post']:>6.2f}s "
+                f"{r['maxrss_mb']:>8.0f}"
+            )
+    say()
+    for name in ("sparse", "dense", "old dense"):
+        pts = [r for r in rows if r["path"] == name]
+        if len(pts) < 2:
+            continue
+        r0 = pts[0]
+        say(f"{name}: against {r0['mesh_dofs']} mesh DOFs")
+        for r in pts[1:]:
+            dofs = r["mesh_dofs"] / r0["mesh_dofs"]
+            step = r["per_step"] / r0["per_step"]
+            say(
+                f"  {r['mesh_dofs']:>6} DOFs: x{dofs:.2f} DOFs, per step x{step:.2f} "
+                f"({step / dofs:.2f} x linear), peak memory x{r['maxrss_mb'] / r0['maxrss_mb']:.2f}"
+            )
+    for r in rows:
+        if r["path"] != "sparse":
+            continue
+        for other in ("dense", "old dense"):
+            o = [x for x in rows if x["path"] == other and x["mesh_dofs"] == r["mesh_dofs"]]
+            if o:
+                say(
+                    f"{r['mesh_dofs']:>6} DOFs: {other} / sparse per step "
+                    f"{o[0]['per_step'] / r['per_step']:.2f}, peak memory "
+                    f"{o[0]['maxrss_mb'] / r['maxrss_mb']:.2f}"
+                )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_mesh_nodal.txt").write_text("\n".join(printed) + "\n")
+    print(f"wrote {out / 'bench_mesh_nodal.txt'}")
+
+
 def main():
+    if "--nodal" in sys.argv[1:]:
+        return nodal_main(sys.argv[1:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--t-end", type=float, default=2e-3)

@@ -45,7 +45,7 @@ BACKENDS = ("auto", "numba", "python")
 SPARSE_COORDINATES = 400
 # the mass matrices of this many output times at most per call of the sparse
 # post-processing (their triplets: 24 bytes a nonzero)
-_SPARSE_OUTPUT_NONZEROS = 4_000_000
+_SPARSE_OUTPUT_NONZEROS = 1_000_000
 
 
 class StateTerms(NamedTuple):

@@ -25,10 +25,12 @@ quotient over flexdae's sparsity pattern (its increments scale with |y| and
 solver (option ``linsolver``): ``"auto"`` (default) is SUNDIALS' own dense LU
 up to 200 DAE variables and LAPACK's above (the same factorization; LAPACK's
 measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
-~25 % slower on 16 elements); ``"dense"``, ``"lapackdense"``, or ``"sparse"``
-(SuperLU_MT on the sparsity pattern). The pattern is the union of the
-nonzeros of the analytic Jacobian at three random states: structural zeros
-are exact zeros of every term.
+~25 % slower on 16 elements), and SuperLU_MT on the sparse Jacobian for a mesh body in
+nodal coordinates (``_auto_linsolver``: 600 to 5000 variables, at most 5 % of the
+entries nonzero); ``"dense"``, ``"lapackdense"``, or ``"sparse"``. The sparse
+Jacobian is written as triplets onto its pattern, the entries the analytic Jacobian
+writes (``System.sparse_pattern``, computed once), without an N x N array; its
+kinematic rows are scaled for SuperLU_MT's pivots (``System.kinematic_scale``).
 
 Residual and Jacobian (option ``backend``, ``flexdae.dae.system.BACKENDS``):
 the one source ``flexdae.dae.equations``, compiled by numba (``"numba"``,
@@ -214,6 +216,10 @@ AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many va
 # most this fraction of its entries nonzero (``_auto_linsolver``; docs/mesh/sparse.md)
 AUTO_SPARSE_SIZE = 600
 AUTO_SPARSE_DENSITY = 0.05
+# ... and at most this many: above, SuperLU_MT (as scikit-sundae 1.2 builds it) runs out
+# of the memory it preallocates for its factors and ends the process (measured: quad9
+# strips, N = 4674 runs; N = 10,060 and 17,496 do not; docs/mesh/sparse.md)
+AUTO_SPARSE_MAX = 5000
 JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
@@ -672,6 +678,13 @@ def simulate(
     where = _where_outputs_go(system, formulation, t_out.size, opts, save, resume, t0)
     if opts["linsolver"] == "auto":
         opts["linsolver"] = _auto_linsolver(system, formulation, N)
+    elif opts["linsolver"] == "sparse" and N > AUTO_SPARSE_MAX:
+        log.warning(
+            "simulate: linsolver='sparse' with %d DAE variables: SuperLU_MT may run out of "
+            "its preallocated memory and end the process (measured above %d)",
+            N,
+            AUTO_SPARSE_MAX,
+        )
     y0 = np.zeros(N)
     yp0 = np.zeros(N)
     y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
@@ -1406,10 +1419,18 @@ def _auto_linsolver(system: System, formulation: str, N: int) -> str:
     DAE variables when at most ``AUTO_SPARSE_DENSITY`` of its entries are nonzero (a
     mesh body in nodal coordinates), else LAPACK's dense LU above ``AUTO_LAPACK_SIZE``,
     SUNDIALS' own below."""
-    if N > AUTO_SPARSE_SIZE and system.sparse_pattern(formulation).nnz <= (
+    if AUTO_SPARSE_SIZE < N <= AUTO_SPARSE_MAX and system.sparse_pattern(formulation).nnz <= (
         AUTO_SPARSE_DENSITY * N * N
     ):
         return "sparse"
+    if N > AUTO_SPARSE_MAX:
+        log.warning(
+            "simulate: %d DAE variables, beyond what SuperLU_MT's preallocated memory "
+            "holds (AUTO_SPARSE_MAX = %d): dense LU (O(N^3) per Jacobian); a modal set "
+            "(e.g. CB16) keeps the model small",
+            N,
+            AUTO_SPARSE_MAX,
+        )
     return "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
 
 
