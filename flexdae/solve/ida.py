@@ -877,6 +877,8 @@ class _Watch:
             for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
                 self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
                 col += B.shape[1]
+            if self.W.size > 100_000 and np.count_nonzero(self.W) < 0.05 * self.W.size:
+                self.W = sp.csr_array(self.W)  # a "Nodal" mesh set's: one node per column
         # the elastic coordinates in y: a slice for one body (no copy), else indices
         idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
         self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
