@@ -47,7 +47,7 @@ def main():
     ):
         t0 = time.perf_counter()
         model = fb.build(coords=coords, mesh="nodal")
-        res = fd.simulate(model, args.t_end, dt_out=5e-5, **opts)
+        res = fd.simulate(model, args.t_end, dt_out=5e-5, initial="quasi-static", **opts)
         wall = time.perf_counter() - t0
         st = res.stats
         runs[name] = fb.probes(res)

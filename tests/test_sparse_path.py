@@ -157,3 +157,20 @@ def test_auto_picks_the_sparse_solver_for_a_mesh_body_and_dense_for_a_beam(tmp_p
     beam = fd.simulate(sc.build(coords="Nodal", elements=8), 2e-5, **short)
     assert mesh.stats["n_states"] > 600 and mesh.stats["linsolver"] == "sparse"
     assert beam.stats["linsolver"] in ("dense", "lapackdense")
+
+
+def test_initial_values_with_a_sparse_mass_matrix(tmp_path):
+    """The consistent initial state (the quasi-static start, the index-1 accelerations
+    and multipliers) with M kept sparse (``System.sparse``) is the dense one's: q to
+    the quasi-static iteration's 1e-10, v to its 1e-8 (central differences of the
+    elastic coordinates), a and lam to 1e-5 of their peaks (a
+    stiffness of 1e10 N/m turns a 1e-12 m difference of the deflections into 1e-2
+    m/s^2; measured 1.4e-6)."""
+    from flexdae.dae.initial import consistent_state
+
+    model = strip_rod(tmp_path, 8)
+    q0, v0 = model.initial_coordinates()
+    dense = consistent_state(System(model, sparse=False), 0.0, q0, v0, elastic="quasi-static")
+    sparse = consistent_state(System(model, sparse=True), 0.0, q0, v0, elastic="quasi-static")
+    for d, s, tol in zip(dense, sparse, (1e-10, 1e-8, 1e-5, 1e-5)):
+        assert np.abs(s - d).max() <= tol * np.abs(d).max()

@@ -18,6 +18,7 @@ body whose elastic frequencies lie well above the motion does not ring.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.errors import ConstraintError, InitialConditionError, InputError, ModelError
 
@@ -214,6 +215,8 @@ def _quasi_static_at(t0, q, v, system, ref, el, tol, max_iter):
     change = np.inf
     for _ in range(max_iter):
         M, P, Q, g, _ = system.terms(t0, q, v)
+        if sp.issparse(M):  # (System.sparse) this start is dense: so is its elastic tangent
+            M = M.toarray()
         # K, and with geometric stiffening its tangent (a Newton step in q_f)
         Kt = system.elastic_tangent(q)
         A = np.zeros((nr + ne + nc, nr + ne + nc))
