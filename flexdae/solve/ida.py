@@ -1028,6 +1028,7 @@ def _tune(ida, t0: float, y0, yp0, watch: _Watch | None = None):
     """Initialize IDA at (t0, y0, yp0) and set its step controller (module docstring,
     "Step controller"); returns its ``ida_native.Native`` or None (also ``watch.native``)."""
     ida.init_step(float(t0), y0, yp0)
+    ida_native.set_superlumt_ordering(ida)  # (linsolver "sparse" only: docs/mesh/sparse.md)
     native = ida_native.attach(ida)
     if native is not None and len(y0) <= CONTROLLER_MAX_SIZE:
         native.set_step_growth(STEP_GROWTH)

@@ -146,6 +146,66 @@ class Native:
         return out
 
 
+# SuperLU_MT's column ordering for flexdae's sparse Jacobians (SUNLinSol_SuperLUMTSetOrdering:
+# 0 natural, 1 minimum degree on A^T A, 2 minimum degree on A^T + A, 3 COLAMD, SUNDIALS'
+# default). Measured on quad9 strip rods in "Nodal" coordinates (GGL, kinematic rows
+# scaled, docs/mesh/sparse.md): 2 took 0.84 s where 3 took 1.02-1.38 s and 1 2.5 s (32 x 2,
+# N = 1330), 4.3 s where 3 took 9.1-10.6 s (64 x 4, N = 4674), and the 128 x 8 strip
+# (N = 17,506) ran, which with 3 ran SuperLU_MT out of its preallocated memory
+SUPERLUMT_ORDERING = 2
+_LS_OFFSET = 11 * _WORD  # the Cython object's SUNLinearSolver LS (after mem, ctx, 6 fields)
+
+
+@functools.cache
+def _superlumt():
+    """(SUNDIALS' core library, its SuperLU_MT library) of the wheel, or None."""
+    try:
+        import sksundae
+    except ImportError:  # pragma: no cover - a hard dependency
+        return None
+    root = os.path.join(
+        os.path.dirname(os.path.dirname(os.path.abspath(sksundae.__file__))), "scikit_sundae.libs"
+    )
+    libs = []
+    for stem in ("libsundials_core", "libsundials_sunlinsolsuperlumt"):
+        found = sorted(glob.glob(os.path.join(root, stem + "*")))
+        if not found:
+            return None
+        try:
+            libs.append(ctypes.CDLL(found[0]))
+        except OSError:
+            return None
+    core, slu = libs
+    try:
+        core.SUNLinSolGetID.argtypes, core.SUNLinSolGetID.restype = [_VOID], _INT
+        slu.SUNLinSolGetID_SuperLUMT.argtypes = [_VOID]
+        slu.SUNLinSolGetID_SuperLUMT.restype = _INT
+        slu.SUNLinSol_SuperLUMTSetOrdering.argtypes = [_VOID, _INT]
+        slu.SUNLinSol_SuperLUMTSetOrdering.restype = _INT
+    except AttributeError:
+        return None
+    return core, slu
+
+
+def set_superlumt_ordering(ida, ordering: int = SUPERLUMT_ORDERING) -> bool:
+    """Give the SuperLU_MT linear solver of a scikit-sundae ``IDA`` (after its
+    ``init_step``, which creates it) the column ``ordering``; it applies from the next
+    first factorization (each IDA (re)initialization). True if set; False, touching
+    nothing, when the object's layout does not check out (``attach``) or its linear
+    solver is not SuperLU_MT (its ID, asked through SUNDIALS' generic call)."""
+    libs = _superlumt()
+    cy = getattr(ida, "_IDA__IDA", None)
+    if libs is None or cy is None or type(cy).__basicsize__ != _OBJECT_SIZE:
+        return False
+    if attach(ida) is None:  # the memory field must check out first
+        return False
+    core, slu = libs
+    ls = ctypes.c_void_p.from_address(id(cy) + _LS_OFFSET).value
+    if not ls or core.SUNLinSolGetID(ls) != slu.SUNLinSolGetID_SuperLUMT(None):
+        return False
+    return slu.SUNLinSol_SuperLUMTSetOrdering(ls, int(ordering)) == 0
+
+
 _WHY: set[str] = set()
 
 
