@@ -589,7 +589,8 @@ class _KKT:
         Mk = sp.csc_array(M)[k][:, k]
         Pk = sp.csr_array(np.asarray(P)[:, k])
         A = sp.block_array([[Mk, Pk.T], [Pk, None]], format="csc")
-        self.lu = spla.splu(A)
+        # symmetric: minimum degree on A^T + A (0.04 s on the 64 x 4 strip's, COLAMD 0.24)
+        self.lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A")
 
     def solve(self, F, g) -> np.ndarray:
         return self.lu.solve(np.concatenate([F, g]))
