@@ -75,6 +75,7 @@ prints to ``DIR/bench_mesh_nodal.txt``:
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+POINT_TIMEOUT = 1200  # [s] a point of --nodal that takes longer is reported as not done
 NX = (8, 16, 32, 64, 128)
 H = np.sqrt(12 * (np.pi * 6.35e-3**4 / 64) / (np.pi * 6.35e-3**2 / 4))
 
@@ -169,12 +170,16 @@ def run_point(code: Path, nx: int, ny: int, options: dict, t_end: float, repeat:
     spec = {"nx": nx, "ny": ny, "coords": "Nodal", "options": options, "t_end": t_end}
     spec["repeat"] = repeat
     env = dict(os.environ, PYTHONPATH=str(code), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    proc = subprocess.run(
-        [sys.executable, str(HERE / "_mesh_point.py"), json.dumps(spec)],
-        env=env,
-        capture_output=True,
-        text=True,
-    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, str(HERE / "_mesh_point.py"), json.dumps(spec)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=POINT_TIMEOUT,
+        )
+    except subprocess.TimeoutExpired:
+        return {"error": f"not done in {POINT_TIMEOUT} s"}
     for line in reversed(proc.stdout.splitlines()):
         if line.startswith("{"):
             return json.loads(line)

@@ -136,7 +136,7 @@ class System:
 
     def kinematic_scale(self) -> float:
         """A factor for the kinematic rows q' - v (+ Phi_q^T mu) of the sparse solver's
-        DAE: the largest stiffness entry of the bodies, at least 1 [N/m].
+        DAE: 1/100 of the largest stiffness entry of the bodies [N/m] (1 without one).
 
         Scaling rows changes no Newton iterate (J' = S J, F' = S F: the same
         correction), but it decides SuperLU_MT's pivots: with partial pivoting a q
@@ -144,10 +144,14 @@ class System:
         and more for a steel mesh) rather than the kinematic row's cj, and those row
         exchanges between the q and v halves fill the factors (measured: the 64 x 4
         quad9 strip, N = 4674, ran SuperLU_MT out of its preallocated memory, which
-        ends the process; scaled, it runs). With the factor, cj s >= K for any step
-        below 1 s."""
+        ends the process; scaled, it runs). The factor is 1/100 of the largest entry
+        (cj s >= K for any step below 10 ms): with the entry itself the 96 x 6 strip's
+        Newton iterations failed 57 times in its first 273 steps (50 us: 174 Jacobians,
+        47.8 s), with 1/10 or 1/100 of it never (94 steps, 8 Jacobians, 4.9-6.1 s); the
+        64 x 4 strip's cost per step was within this machine's noise for 1, 1/10, 1/100
+        (5.5, 6.3, 7.1 ms, separate runs)."""
         K = [abs(sp_abs(b.K)).max() for b in self.model.bodies if b.n_elastic]
-        return float(max([1.0, *K]))
+        return float(max([1.0, *K]) * 1e-2) if K else 1.0
 
     def residual_function(self, formulation: str, backend: str = "auto", kinematic_scale=1.0):
         """``res(t, y, yp, out)`` for IDA.

@@ -26,7 +26,7 @@ solver (option ``linsolver``): ``"auto"`` (default) is SUNDIALS' own dense LU
 up to 200 DAE variables and LAPACK's above (the same factorization; LAPACK's
 measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
 ~25 % slower on 16 elements), and SuperLU_MT on the sparse Jacobian for a mesh body in
-nodal coordinates (``_auto_linsolver``: 600 to 5000 variables, at most 5 % of the
+nodal coordinates (``_auto_linsolver``: 600 to 20,000 variables, at most 5 % of the
 entries nonzero); ``"dense"``, ``"lapackdense"``, or ``"sparse"``. The sparse
 Jacobian is written as triplets onto its pattern, the entries the analytic Jacobian
 writes (``System.sparse_pattern``, computed once), without an N x N array; its
@@ -216,10 +216,11 @@ AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many va
 # most this fraction of its entries nonzero (``_auto_linsolver``; docs/mesh/sparse.md)
 AUTO_SPARSE_SIZE = 600
 AUTO_SPARSE_DENSITY = 0.05
-# ... and at most this many: above, SuperLU_MT (as scikit-sundae 1.2 builds it) runs out
-# of the memory it preallocates for its factors and ends the process (measured: quad9
-# strips, N = 4674 runs; N = 10,060 and 17,496 do not; docs/mesh/sparse.md)
-AUTO_SPARSE_MAX = 5000
+# ... and at most this many: above, SuperLU_MT (as scikit-sundae 1.2 builds it) may run
+# out of the memory it preallocates for its factors, which ends the process (measured on
+# quad9 strips with its column ordering set by ida_native: N = 17,506 runs;
+# docs/mesh/sparse.md)
+AUTO_SPARSE_MAX = 20_000
 JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
@@ -1428,8 +1429,8 @@ def _auto_linsolver(system: System, formulation: str, N: int) -> str:
         return "sparse"
     if N > AUTO_SPARSE_MAX:
         log.warning(
-            "simulate: %d DAE variables, beyond what SuperLU_MT's preallocated memory "
-            "holds (AUTO_SPARSE_MAX = %d): dense LU (O(N^3) per Jacobian); a modal set "
+            "simulate: %d DAE variables, beyond the sparse solver's measured range "
+            "(AUTO_SPARSE_MAX = %d): dense LU (O(N^3) per Jacobian); a modal set "
             "(e.g. CB16) keeps the model small",
             N,
             AUTO_SPARSE_MAX,
