@@ -75,6 +75,8 @@ class ModeSet:
     def massless(self) -> np.ndarray:
         """Which coordinates carry no inertia (a zero row of M: the lumped-mass
         rotations of ``mode_set(beam, "Nodal", rotations="coordinates")``), (m,) bool."""
+        if sp.issparse(self.M):
+            return abs(sp.csr_array(self.M)).max(axis=1).toarray().ravel() == 0
         return np.abs(self.M).max(axis=1, initial=0.0) == 0
 
     def node_matrix(self, node: int) -> np.ndarray:
@@ -102,7 +104,8 @@ class ModeSet:
             s0 = np.array([self.structure.x[where - 1], 0.0])
         else:
             s0, S = self.structure.point_rows(where)
-        return np.asarray(s0, dtype=float), np.asarray(S @ self.Psi)
+        E = S @ self.Psi
+        return np.asarray(s0, dtype=float), E.toarray() if sp.issparse(E) else np.asarray(E)
 
     def nodal_displacements(self, qf: np.ndarray) -> np.ndarray:
         """Full DOF vector(s) u = Psi q_f; qf shape (..., m) -> (..., ndof)."""
@@ -116,9 +119,12 @@ class ModeSet:
     def translations(self) -> np.ndarray:
         """Node translations per unit q_f in the body frame, shape (2 n_nodes, m) [m]:
         rows x, y of node 1, then node 2, ... (a beam's x, y rows of Psi; a mesh
-        body's mesh nodes, T Psi, with the nodes its couplings eliminated)."""
+        body's mesh nodes, T Psi, with the nodes its couplings eliminated; a scipy
+        csr_array for a sparse "Nodal" set, ``SPARSE_NODAL``)."""
         if self.is_beam:
             return np.ascontiguousarray(self.Psi[np.arange(self.Psi.shape[0]) % 3 != 2])
+        if sp.issparse(self.Psi):
+            return sp.csr_array(self.structure.T @ self.Psi)
         return np.asarray(self.structure.T @ self.Psi)
 
     @property
@@ -164,6 +170,8 @@ def _finish(
     if check:
         _check_independent(name, Psi, M, labels)
     P = sp.csr_array(Psi) if selection and not isinstance(structure, Beam) else Psi
+    if sp.issparse(Psi):  # a large "Nodal" set on a mesh: everything stays sparse
+        return _finish_sparse(name, structure, fixed, P, labels, M, K)
     Mr, Kr = _project(M, P), _project(K, P)
     Mr, Kr = 0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T)
     T = condensation_basis(Kr, Mr)  # the identity unless coordinates without mass
@@ -181,3 +189,34 @@ def _finish(
             structure.mesh_mass(), structure.mesh_positions(), structure.T @ P
         )
     return ModeSet(name, structure, tuple(fixed), Psi, tuple(labels), Kr, Mr, freqs, inv, condensed)
+
+
+def _finish_sparse(name, structure, fixed, P, labels, M, K) -> ModeSet:
+    """The ModeSet of a "Nodal" set's sparse unit columns P (``SPARSE_NODAL``): K, M,
+    Psi and the invariants G, M_ff stay scipy csr_arrays (O(m) memory, none densified);
+    ``frequencies`` holds the 6 lowest and the highest natural frequency (shift-invert
+    and plain Lanczos, ``scipy.sparse.linalg.eigsh``), not all m (a dense eigh: O(m^3))."""
+    import scipy.sparse.linalg as spla
+
+    Mr = sp.csr_array(P.T @ (sp.csr_array(M) @ P))
+    Kr = sp.csr_array(P.T @ (sp.csr_array(K) @ P))
+    Mr, Kr = sp.csr_array(0.5 * (Mr + Mr.T)), sp.csr_array(0.5 * (Kr + Kr.T))
+    if np.any(Mr.diagonal() <= 0):
+        raise ModeSetError(
+            f"mode set {name!r}: a coordinate without mass on a mesh "
+            f"({type(structure).__name__}); the sparse 'Nodal' set needs a positive mass "
+            "on every free DOF"
+        )
+    try:
+        low = spla.eigsh(Kr.tocsc(), k=min(6, Kr.shape[0] - 2), M=Mr.tocsc(), sigma=0.0)[0]
+        high = spla.eigsh(Kr.tocsc(), k=1, M=Mr.tocsc(), which="LA")[0]
+    except (RuntimeError, spla.ArpackError) as e:
+        raise ModeSetError(
+            f"mode set {name!r}: its natural frequencies did not converge: {e}"
+        ) from e
+    lam = np.sort(np.concatenate([low, high]))
+    freqs = np.sqrt(np.clip(lam, 0.0, None))
+    inv = Invariants.from_mass_matrix(
+        structure.mesh_mass(), structure.mesh_positions(), structure.T @ P, sparse=True
+    )
+    return ModeSet(name, structure, tuple(fixed), P, tuple(labels), Kr, Mr, freqs, inv)

@@ -65,7 +65,7 @@ class Invariants:
         )
 
     @classmethod
-    def from_mass_matrix(cls, M, x0, Psi_mesh) -> Invariants:
+    def from_mass_matrix(cls, M, x0, Psi_mesh, sparse: bool = False) -> Invariants:
         """Invariants of a mesh from its mass matrix, node positions and mode shapes.
 
         With Tr the (2N, 2) translation columns [1, 0, 1, 0, ...] and
@@ -90,6 +90,8 @@ class Invariants:
             Node positions in the body frame, interleaved [x_0, y_0, x_1, ...] [m].
         Psi_mesh : ndarray or scipy.sparse matrix, shape (2N, m)
             Node displacements per unit modal coordinate (T Psi).
+        sparse : bool
+            Keep G and M_ff as scipy csr_arrays (a large "Nodal" set's), not dense.
         """
         x0 = np.asarray(x0, dtype=float)
         M = M if sp.issparse(M) else np.asarray(M, dtype=float)
@@ -121,8 +123,8 @@ class Invariants:
             C=dense((Psi.T @ MTr).T),
             c_sq=dense(MPsi.T @ x0),
             b0=dense(MPsi.T @ (Iblk @ x0)),
-            G=dense(MPsi.T @ (Iblk @ Psi)),
-            M_ff=dense(MPsi.T @ Psi),
+            G=(sp.csr_array if sparse else dense)(MPsi.T @ (Iblk @ Psi)),
+            M_ff=(sp.csr_array if sparse else dense)(MPsi.T @ Psi),
         )
 
     @classmethod

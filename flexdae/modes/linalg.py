@@ -25,11 +25,16 @@ from flexdae.modes.structure import _EXAMPLE_REFERENCE, _namer, _what
 
 log = logging.getLogger(__name__)
 
-__all__ = ["SPARSE_MIN_DOFS"]
+__all__ = ["SPARSE_MIN_DOFS", "SPARSE_NODAL"]
 
 # A structure other than a beam with a sparse stiffness matrix and more DOFs
 # than this takes the sparse path (module docstring); smaller ones are dense.
 SPARSE_MIN_DOFS = 500
+# a "Nodal" set on a mesh with more free DOFs keeps its matrices sparse (``_finish_sparse``:
+# K, M, Psi and the invariants G, M_ff as scipy csr_arrays; 6 lowest and the highest
+# frequencies only), linear in the mesh; at most this many it is dense as before (all
+# frequencies by a dense eigh: 7 s at 2319 coordinates, O(m^3))
+SPARSE_NODAL = 2000
 
 
 # Condition number (1-norm) above which K on the free DOFs counts as singular.
@@ -221,9 +226,10 @@ def _project(A, Psi) -> np.ndarray:
 
 def _banded_order(p) -> np.ndarray:
     """The free DOFs of a structure's "Nodal" set in reverse Cuthill-McKee order of the
-    graph of K and M: the body's matrices get a narrow band, which the DAE applies in
-    O(m x band) (``dae.equations.band``; a strip of 1287 DOFs: half-bandwidth 1285
-    in the structure's own order, 37 in this one). Beams keep their node order."""
+    graph of K and M: the body's matrices get a narrow band (a strip of 1287 DOFs:
+    half-bandwidth 1285 in the structure's own order, 37 in this one), and its
+    coordinates neighbours in the state (the DAE stores the matrices by their nonzeros,
+    ``dae.arrays.body_pattern``, in any order). Beams keep their node order."""
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
     graph = sp.csr_array(abs(sp.csr_array(p.K)) + abs(sp.csr_array(p.M)))

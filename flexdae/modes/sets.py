@@ -50,6 +50,7 @@ DOF of the i-th static mode is the i-th entry of ``attach_dofs`` /
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.errors import ModeSetError
 from flexdae.fem.beam import Beam, condensation_basis, dof_name
@@ -70,7 +71,7 @@ from flexdae.modes.kinds import (
     normal_modes,
     residual_attachment_mode,
 )
-from flexdae.modes.linalg import SPARSE_MIN_DOFS, _banded_order, _Problem
+from flexdae.modes.linalg import SPARSE_MIN_DOFS, SPARSE_NODAL, _banded_order, _Problem
 from flexdae.modes.parse import _BEAM_ATTACH, _BEAM_CONSTRAINT, _pick, parse_set
 from flexdae.modes.structure import (
     _EXAMPLE_REFERENCE,
@@ -94,6 +95,7 @@ __all__ = [
     "PROTOCOL",
     "SIMPLY_SUPPORTED",
     "SPARSE_MIN_DOFS",
+    "SPARSE_NODAL",
     "Invariants",
     "ModeSet",
     "attachment_mode",
@@ -177,9 +179,14 @@ def mode_set(
     if tokens[0][0] == "Nodal":
         condense = is_beam and structure.mass == "lumped" and rotations == "condensed"
         if not condense:
-            Psi = p.expand(np.eye(p.free.size))
             order = np.arange(p.free.size) if is_beam else _banded_order(p)
-            Psi = Psi[:, order]
+            if is_beam or p.free.size <= SPARSE_NODAL:
+                Psi = p.expand(np.eye(p.free.size))[:, order]
+            else:  # unit columns, kept sparse (``SPARSE_NODAL``)
+                m = p.free.size
+                Psi = sp.csr_array(
+                    (np.ones(m), (p.free[order], np.arange(m))), shape=(structure.ndof, m)
+                )
             labels = [p.name(d) for d in p.free[order]]
             # unit columns are independent; a beam's consistent set is checked as
             # it always was, a large mesh's is not (m lstsq of up to m x m)

@@ -25,10 +25,12 @@ quotient over flexdae's sparsity pattern (its increments scale with |y| and
 solver (option ``linsolver``): ``"auto"`` (default) is SUNDIALS' own dense LU
 up to 200 DAE variables and LAPACK's above (the same factorization; LAPACK's
 measured ~20 % faster per step on the 64-element Nodal rod, N = 288, and
-~25 % slower on 16 elements); ``"dense"``, ``"lapackdense"``, or ``"sparse"``
-(SuperLU_MT on the sparsity pattern). The pattern is the union of the
-nonzeros of the analytic Jacobian at three random states: structural zeros
-are exact zeros of every term.
+~25 % slower on 16 elements), and SuperLU_MT on the sparse Jacobian for a mesh body in
+nodal coordinates (``_auto_linsolver``: 600 to 20,000 variables, at most 5 % of the
+entries nonzero); ``"dense"``, ``"lapackdense"``, or ``"sparse"``. The sparse
+Jacobian is written as triplets onto its pattern, the entries the analytic Jacobian
+writes (``System.sparse_pattern``, computed once), without an N x N array; its
+kinematic rows are scaled for SuperLU_MT's pivots (``System.kinematic_scale``).
 
 Residual and Jacobian (option ``backend``, ``flexdae.dae.system.BACKENDS``):
 the one source ``flexdae.dae.equations``, compiled by numba (``"numba"``,
@@ -195,6 +197,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.dae.initial import consistent_state
 from flexdae.dae.system import BACKENDS, FORMULATIONS, System
@@ -217,6 +220,7 @@ from flexdae.solve.tolerances import (  # the names below: re-exported as they w
     DEFLECTION_FLOOR,  # noqa: F401
     ELASTIC_ATOLS,
     EXCLUDED,  # noqa: F401
+    _column_max,
     expected_deflection,  # noqa: F401
     length_scale,  # noqa: F401
     stiffest_frequency,
@@ -228,6 +232,15 @@ log = logging.getLogger(__name__)
 EXACT_BOUND = 3.0  # divergence bound of exact beams [body lengths]: beyond any small-strain shape
 LINSOLVERS = ("auto", "dense", "lapackdense", "sparse")
 AUTO_LAPACK_SIZE = 200  # linsolver "auto": LAPACK's dense LU above this many variables
+# linsolver "auto": the sparse solver above this many variables, for a Jacobian with at
+# most this fraction of its entries nonzero (``_auto_linsolver``; docs/mesh/sparse.md)
+AUTO_SPARSE_SIZE = 600
+AUTO_SPARSE_DENSITY = 0.05
+# ... and at most this many: above, SuperLU_MT (as scikit-sundae 1.2 builds it) may run
+# out of the memory it preallocates for its factors, which ends the process (measured on
+# quad9 strips with its column ordering set by ida_native: N = 17,506 runs;
+# docs/mesh/sparse.md)
+AUTO_SPARSE_MAX = 20_000
 JACOBIANS = ("analytic", "dq")
 STEP_GROWTH = 1.5  # IDASetEtaMax: the largest step growth after a success (IDA's own: 2)
 JACOBIAN_REFRESH = 0.01  # IDASetDeltaCjLSetup: a change of cj that renews the Jacobian (0.25)
@@ -614,7 +627,14 @@ def simulate(
     N = L.size(formulation)
     where = _where_outputs_go(system, formulation, t_out.size, opts, save, resume, t0)
     if opts["linsolver"] == "auto":
-        opts["linsolver"] = "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
+        opts["linsolver"] = _auto_linsolver(system, formulation, N)
+    elif opts["linsolver"] == "sparse" and N > AUTO_SPARSE_MAX:
+        log.warning(
+            "simulate: linsolver='sparse' with %d DAE variables: SuperLU_MT may run out of "
+            "its preallocated memory and end the process (measured above %d)",
+            N,
+            AUTO_SPARSE_MAX,
+        )
     y0 = np.zeros(N)
     yp0 = np.zeros(N)
     y0[L.q()], y0[L.v()], y0[L.lam()] = q, v, lam
@@ -633,7 +653,16 @@ def simulate(
     counts = {"res": 0, "jac": 0, "steps": 0, "t_last": np.nan, "h_last": np.nan}
     nnz = N * N
     residual = system.residual_function(formulation, backend)
-    jac_fn = system.jacobian_function(formulation, backend)
+    # the analytic Jacobian: CSC data on the model's pattern for the sparse solver (no
+    # N x N array), its kinematic rows scaled for SuperLU_MT's pivots (and so IDA's
+    # residual: System.kinematic_scale); dense otherwise
+    ida_residual, jac_fn = residual, system.jacobian_function
+    if opts["linsolver"] == "sparse":
+        scale = system.kinematic_scale()
+        ida_residual = system.residual_function(formulation, backend, kinematic_scale=scale)
+        jac_fn = system.sparse_jacobian_function(formulation, backend, kinematic_scale=scale)
+    else:
+        jac_fn = jac_fn(formulation, backend)
     watch = _Watch(system, t_out, divergence_bound, progress)
 
     def res(t, y, yp, out):
@@ -659,7 +688,7 @@ def simulate(
             out.fill(np.nan)  # IDA fails: its Newton iteration cannot converge
             return
         try:
-            residual(t, y, yp, out)
+            ida_residual(t, y, yp, out)
         except Exception as exc:  # noqa: BLE001 - kept, reported as CALLBACK_ERROR
             watch.fail(exc)
             out.fill(np.nan)
@@ -683,14 +712,6 @@ def simulate(
     if opts["linsolver"] == "sparse" or jacobian == "dq":
         pattern = sparsity_pattern(system, formulation)
         nnz = pattern.nnz
-    if opts["linsolver"] == "sparse" and jacobian == "analytic":
-        rows, cols = pattern.indices, np.repeat(np.arange(N), np.diff(pattern.indptr))
-        dense = np.empty((N, N))
-
-        def jac(t, y, yp, r, cj, JJ):  # noqa: F811 - CSC data of the analytic Jacobian
-            if jac_dense(t, y, yp, r, cj, dense):
-                JJ[:] = dense[rows, cols]
-
     with warnings.catch_warnings():
         # sksundae warns that its DQ routine yields to jacfn when both a
         # sparsity pattern (for the sparse solver) and jacfn are given: intended.
@@ -802,15 +823,20 @@ class _Watch:
         blocks = [b.modes.translations * (bound / lim) for b, lim in zip(flex, self.limits)]
         slices = [L.elastic_coordinates(b.name) for b in flex]
         self.rows = np.cumsum([0] + [B.shape[0] for B in blocks])  # body k: rows[k]:rows[k+1]
-        self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
-        col = 0
-        for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
-            self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
-            col += B.shape[1]
+        if any(sp.issparse(B) for B in blocks):  # a sparse "Nodal" mesh set: W sparse too
+            self.W = sp.csr_array(sp.block_diag([B / Lb for B, Lb in zip(blocks, self.lengths)]))
+        else:
+            self.W = np.zeros((self.rows[-1], sum(B.shape[1] for B in blocks)))
+            col = 0
+            for k, (B, Lb) in enumerate(zip(blocks, self.lengths)):
+                self.W[self.rows[k] : self.rows[k + 1], col : col + B.shape[1]] = B / Lb
+                col += B.shape[1]
+            if self.W.size > 100_000 and np.count_nonzero(self.W) < 0.05 * self.W.size:
+                self.W = sp.csr_array(self.W)  # a "Nodal" mesh set's: one node per column
         # the elastic coordinates in y: a slice for one body (no copy), else indices
         idx = np.concatenate([np.arange(s.start, s.stop) for s in slices]) if flex else []
         self.cols = slices[0] if len(flex) == 1 else np.asarray(idx, dtype=int)
-        self.wmax = np.abs(self.W).max(axis=0, initial=0.0)  # for the cheap bound in beyond
+        self.wmax = _column_max(self.W)  # for the cheap bound in beyond
         self.flex = bool(flex)
         self.armed = self.flex  # the residual checks the bound (off while stepping by outputs)
         self.t_out, self.bound, self.progress = t_out, bound, progress
@@ -958,6 +984,7 @@ def _tune(ida, t0: float, y0, yp0, watch: _Watch | None = None):
     """Initialize IDA at (t0, y0, yp0) and set its step controller (module docstring,
     "Step controller"); returns its ``ida_native.Native`` or None (also ``watch.native``)."""
     ida.init_step(float(t0), y0, yp0)
+    ida_native.set_superlumt_ordering(ida)  # (linsolver "sparse" only: docs/mesh/sparse.md)
     native = ida_native.attach(ida)
     if native is not None and len(y0) <= CONTROLLER_MAX_SIZE:
         native.set_step_growth(STEP_GROWTH)
@@ -1408,17 +1435,28 @@ def _run_and_collect(ida, run: _Run) -> tuple[Results, Exception | None]:
 
 
 def sparsity_pattern(system: System, formulation: str):
-    """CSC sparsity of dF/dy + cj dF/dy': union of nonzeros at three random states."""
-    import scipy.sparse as sp
+    """CSC sparsity of dF/dy + cj dF/dy' (``System.sparse_pattern``: the entries the
+    analytic Jacobian writes, and the diagonal), as a scipy csc_matrix of ones."""
+    return system.sparse_pattern(formulation).matrix()
 
-    N = system.layout.size(formulation)
-    jacobian = system.make_jacobian(formulation)
-    rng = np.random.default_rng(12345)
-    nz = np.zeros((N, N), dtype=bool)
-    J = np.empty((N, N))
-    for _ in range(3):
-        y, yp = rng.normal(size=N), rng.normal(size=N)
-        jacobian(0.1 * rng.random(), y, yp, np.zeros(N), 1.0 + rng.random(), J)
-        nz |= J != 0
-    nz |= np.eye(N, dtype=bool)
-    return sp.csc_matrix(nz.astype(float))
+
+def _auto_linsolver(system: System, formulation: str, N: int) -> str:
+    """linsolver "auto": SuperLU_MT on the sparse Jacobian above ``AUTO_SPARSE_SIZE``
+    DAE variables when at most ``AUTO_SPARSE_DENSITY`` of its entries are nonzero (a
+    mesh body in nodal coordinates), else LAPACK's dense LU above ``AUTO_LAPACK_SIZE``,
+    SUNDIALS' own below."""
+    if AUTO_SPARSE_SIZE < N <= AUTO_SPARSE_MAX and system.sparse_pattern(formulation).nnz <= (
+        AUTO_SPARSE_DENSITY * N * N
+    ):
+        return "sparse"
+    if N > AUTO_SPARSE_MAX:
+        log.warning(
+            "simulate: %d DAE variables, beyond the sparse solver's measured range "
+            "(AUTO_SPARSE_MAX = %d): dense LU (O(N^3) per Jacobian); a modal set "
+            "(e.g. CB16) keeps the model small",
+            N,
+            AUTO_SPARSE_MAX,
+        )
+    return "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
+
+

@@ -12,6 +12,7 @@ bounds the step of BDF orders 3-5 on undamped elastic bodies;
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from flexdae.dae.system import System
 from flexdae.mbs.model import Model
@@ -19,6 +20,13 @@ from flexdae.mbs.model import Model
 EXCLUDED = 1e10  # atol that removes a variable from IDA's error test
 ELASTIC_ATOLS = ("length", "deflection")
 DEFLECTION_FLOOR = 1e-13  # elastic_atol="deflection": atol >= this x L [m] (about 500 eps L)
+
+
+def _column_max(A) -> np.ndarray:
+    """max |A_ij| over i of each column j of a dense or sparse A (0 for no rows)."""
+    if sp.issparse(A):
+        return abs(sp.csc_array(A)).max(axis=0).toarray().ravel()
+    return np.abs(A).max(axis=0, initial=0.0)
 
 
 def length_scale(model: Model) -> float:
@@ -125,7 +133,7 @@ def _elastic_tolerances(body, atol_length: float) -> np.ndarray:
     largest nodal rotation, so it stays in IDA's error test.
     """
     modes = body.modes
-    trans = np.abs(modes.translations).max(axis=0)
+    trans = _column_max(modes.translations)
     rot = np.abs(modes.rotations).max(axis=0, initial=0.0)
     moves = trans > 1e-12 * max(float(trans.max()), 1e-300)
     out = np.empty(modes.size)
