@@ -1458,5 +1458,3 @@ def _auto_linsolver(system: System, formulation: str, N: int) -> str:
             AUTO_SPARSE_MAX,
         )
     return "lapackdense" if N > AUTO_LAPACK_SIZE else "dense"
-
-
