@@ -129,11 +129,12 @@ def error_budget(model: Model, t_end: float, *, skip: float = 0.1, **options) ->
     for b in flex:
         lam, Phi = sla.eigh(b.modes.K, b.modes.M)
         sl = L.elastic_coordinates(b.name)
-        eig[b.name] = (np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi), Phi, sl)
+        # Phi is M-orthonormal: its inverse is Phi^T M, formed once (eta = Phi^-1 e)
+        eig[b.name] = (np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi), Phi, Phi.T @ b.modes.M, sl)
     t0 = float(options.get("t0", 0.0))
     t_from = t0 + skip * (t_end - t0)
     acc = {"n": 0, "fails": 0, "share": None, "h": [], "order": []}
-    acc_modes = {name: (np.zeros(len(f)), np.zeros(len(f))) for name, (f, _, _) in eig.items()}
+    acc_modes = {name: (np.zeros(len(f)), np.zeros(len(f))) for name, (f, *_) in eig.items()}
 
     def trace(step):
         acc["fails"] += step.failures
@@ -148,11 +149,11 @@ def error_budget(model: Model, t_end: float, *, skip: float = 0.1, **options) ->
         acc["n"] += 1
         acc["share"] = c / total if acc["share"] is None else acc["share"] + c / total
         nq = system.nq
-        for name, (_, Phi, sl) in eig.items():
+        for name, (_, Phi, Phi_inv, sl) in eig.items():
             for k, off in enumerate((0, nq)):
                 rows = slice(sl.start + off, sl.stop + off)
                 tested = step.weight[rows] * EXCLUDED > 1e3  # not left out of the test
-                eta = np.linalg.solve(Phi, step.error[rows] * tested)
+                eta = Phi_inv @ (step.error[rows] * tested)
                 wk = (step.weight[rows][:, None] * Phi * eta[None, :]) ** 2
                 acc_modes[name][k][:] += wk.sum(axis=0) / total
 

@@ -176,6 +176,9 @@ class Native:
         if self._vecs is None or self._vecs[0][1].size != n:
             import numpy as np
 
+            if self._vecs is not None:  # another size: the old pair goes first
+                self._free()
+
             vecs = []
             for _ in range(2):
                 v = nv.N_VNew_Serial(n, self._ctx)
